@@ -241,11 +241,14 @@ def eigensolve(
             info["shift_attempts"] = tried
     if residuals is None:
         residuals = _backward_errors(a, b, values, vectors)
-    full = np.zeros((operator.n_dofs, k))
-    full[free] = vectors
+    if n == operator.n_dofs and vectors.flags.c_contiguous and vectors.flags.writeable:
+        full = vectors  # a fresh array of the solver's: no second copy of (n, k) floats
+    else:
+        full = np.zeros((operator.n_dofs, k))
+        full[free] = vectors
     if operator.eigenvector_scaling is not None:
         full *= operator.eigenvector_scaling[:, None]
-    full = _normalise_signs(full)
+    _normalise_signs(full)
     values = np.array(values, dtype=np.float64)
     values.setflags(write=False)
     full.setflags(write=False)
@@ -273,13 +276,13 @@ def _iterative(operator, a, b, k, shift, tol, solver, factorisation, block_size,
                 raise SolverError(f"eigensolve: {exc}") from None
             info = {"fallback": str(exc)}
     values, vectors, arpack_info = _arpack(a, b, solve, k, shift, tol, maxiter)
-    values, vectors = _rayleigh_ritz(a, b, vectors)
+    values, vectors, residuals = _rayleigh_ritz(a, b, vectors)
     if values[0] < shift:
         # Shift-invert finds the eigenvalues nearest the shift: one below it means the shift is
         # inside the spectrum (A - sigma B indefinite, which an LU factorisation does not see).
         raise _Indefinite(f"an eigenvalue {values[0]:.4g} lies below the shift {shift:.4g}")
     info.update(arpack_info)
-    return values, vectors, None, info, f"shift-invert Lanczos (ARPACK + {name})"
+    return values, vectors, residuals, info, f"shift-invert Lanczos (ARPACK + {name})"
 
 
 def _shifts_below_spectrum(a, b, default: float, semidefinite: bool):
@@ -392,7 +395,11 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
     projected = np.zeros((capacity, capacity))
     rng = np.random.default_rng(START_SEED)
     block, b_block, _, _ = _b_orthonormalise(rng.standard_normal((n, p)), basis[:0], b, rng)
-    size = n_solves = n_reorthogonalised = 0
+    size = n_solves = n_reorthogonalised = n_unmeasured = 0
+    # After a full reorthogonalisation the next block's loss is at the level of the solves'
+    # rounding (below ORTHOGONALITY in every run seen, while the block after it exceeds it): its
+    # measure is deferred to the next step, which reads the basis once for both blocks.
+    measure, pending, late_loss = True, False, 0.0
     next_check, last_check = want + p, None
     estimate = np.full(want, np.inf)
     recent_b = (b_block,)
@@ -404,10 +411,18 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
         size += p
         image = solve(b_block, image)
         n_solves += p
-        block, b_block, coefficients, coupling, reorthogonalised = _lanczos_step(
-            image, basis[:size], recent_b, b, rng
+        block, b_block, coefficients, coupling, reorthogonalised, loss = _lanczos_step(
+            image, basis[:size], recent_b, b, rng, measure, pending
         )
         n_reorthogonalised += reorthogonalised
+        n_unmeasured += not measure
+        if pending:
+            late_loss = max(late_loss, loss)
+        # A deferred block that turned out above 10 ORTHOGONALITY (the accepted backward error
+        # follows the basis's loss of orthogonality) ends the deferral for the rest of the run.
+        deferring = late_loss <= 10 * ORTHOGONALITY
+        pending = not measure
+        measure = not (reorthogonalised and deferring)
         recent_b = (recent_b[-1], b_block)
         projected[:size, size - p : size] = coefficients
         projected[size - p : size, :size] = coefficients.T
@@ -436,6 +451,8 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
         "basis_size": size,
         "block_size": p,
         "reorthogonalised_steps": n_reorthogonalised,
+        "deferred_measures": n_unmeasured,
+        "largest_deferred_loss": late_loss,
     }
     if estimate[:k].max() > target:
         raise _NotAccepted(
@@ -447,8 +464,7 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
     # fast as (want, m) @ (m, n) followed by a transposed copy.
     vectors = basis[:size].T @ ritz
     del basis  # the largest array by far: let the final steps reuse its memory
-    values, vectors = _rayleigh_ritz(a, b, vectors)
-    errors = _backward_errors(a, b, values, vectors)
+    values, vectors, errors = _rayleigh_ritz(a, b, vectors)
     if errors[:k].max() > 10 * target:
         raise _NotAccepted(
             f"block method: backward errors up to {errors[:k].max():.1e} after the final "
@@ -506,7 +522,7 @@ def _steps_to_target(current, last_check, size, p, target):
     return int(np.clip(0.5 * np.log(target / current) / np.log(rate), 1, 3))
 
 
-def _lanczos_step(image, basis, recent_b, b, rng):
+def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False):
     """Orthonormalise the image ``T Z_j`` of the last block: one block Lanczos step.
 
     The three-term block recurrence against the last one or two blocks (whose B-products
@@ -517,8 +533,15 @@ def _lanczos_step(image, basis, recent_b, b, rng):
     inside the semi-orthogonality ``sqrt(eps)`` under which the projected matrix is exact to
     rounding and no spurious copies appear (Simon 1984, Theorem 4).
 
+    With `measure` false the pass is not made (the caller defers the measure of this block to
+    the next step); with `pending` true the last block of `basis` was such a block, and its
+    loss of orthogonality against the rest, ``max |V^T B Z_j|``, is measured in the same read
+    of the basis as the new block's coefficients (a product with 2p columns costs about as
+    much as one with p: the read of the basis dominates).
+
     Returns ``Q`` (n, p), ``B Q``, the coefficients ``basis B image`` (m, p), ``R`` (p, p)
-    with ``image = basis^T coefficients + Q R``, and whether the full pass was applied.
+    with ``image = basis^T coefficients + Q R``, whether the full pass was applied, and the
+    measured loss of the pending block (0 without one).
     """
     m, p = basis.shape[0], image.shape[1]
     local = basis[m - p * len(recent_b) :]
@@ -533,16 +556,25 @@ def _lanczos_step(image, basis, recent_b, b, rng):
     coefficients[m - local.shape[0] :] = projection
     b_block = b @ block
     norms = np.sqrt(np.einsum("ij,ij->j", block, b_block))
-    correction = b_block.T @ basis.T
-    reorthogonalise = bool(np.max(np.abs(correction) / norms[:, None]) > ORTHOGONALITY)
+    reorthogonalise, loss = False, 0.0
+    if measure:
+        # (m, n) @ (n, p) reads the basis rows in order: 1.6 times as fast as (p, n) @ (n, m)
+        # for the measure, while (p, m) @ (m, n) is the fast orientation for the update.
+        if pending:
+            products = basis @ np.hstack([b_block, recent_b[-1]])
+            correction = products[:, :p]
+            loss = float(np.max(np.abs(products[: m - p, p:]), initial=0.0))
+        else:
+            correction = basis @ b_block
+        reorthogonalise = bool(np.max(np.abs(correction) / norms) > ORTHOGONALITY)
     if reorthogonalise:
-        block -= (correction @ basis).T
-        coefficients += correction.T
+        block -= (correction.T @ basis).T
+        coefficients += correction
         b_block = b @ block
     # |image|_B^2 = |projection|^2 + |block|_B^2 by Pythagoras in the B inner product.
     scale = np.sqrt(np.max(np.sum(projection**2, axis=0) + norms**2))
     q, b_q, coupling = _orthonormalise_within(block, b_block, basis, b, rng, scale)
-    return q, b_q, coefficients, coupling, reorthogonalise
+    return q, b_q, coefficients, coupling, reorthogonalise, loss
 
 
 def _b_orthonormalise(block, basis, b, rng):
@@ -651,31 +683,49 @@ def _arpack(a, b, solve, k, shift, tol, maxiter):
 
 
 def _rayleigh_ritz(a, b, basis):
-    """Eigenpairs of the projected pencil: B-orthonormal to rounding, ascending."""
+    """Eigenpairs of the projected pencil, B-orthonormal to rounding, and their backward errors.
+
+    Returns the ascending eigenvalues, the vectors ``X = basis C`` and the normwise backward
+    errors of `_backward_errors`. ``A X`` and ``B X`` are the products ``A basis`` and
+    ``B basis`` needed for the projection, rotated by ``C``: dense products in place of the two
+    sparse ones a separate residual computation would repeat, written into arrays this function
+    already holds (fresh memory costs its page faults): `basis` itself is overwritten.
+    """
     basis = np.ascontiguousarray(basis)  # CSR times a C-ordered block is the fast product
-    projected_a = basis.T @ (a @ basis)
-    projected_b = basis.T @ (b @ basis)
+    a_basis = a @ basis
+    b_basis = b @ basis
+    projected_a = basis.T @ a_basis
+    projected_b = basis.T @ b_basis
     projected_a = 0.5 * (projected_a + projected_a.T)
     projected_b = 0.5 * (projected_b + projected_b.T)
     values, coefficients = scipy.linalg.eigh(projected_a, projected_b)
-    return values, basis @ coefficients
+    vectors = basis @ coefficients
+    residual = np.matmul(a_basis, coefficients, out=basis)
+    b_vectors = np.matmul(b_basis, coefficients, out=a_basis)
+    b_vectors *= values
+    residual -= b_vectors
+    return values, vectors, _scaled_errors(a, b, values, vectors, residual)
 
 
-def _normalise_signs(vectors: np.ndarray) -> np.ndarray:
-    """Flip each column so that its entry of largest magnitude is positive."""
-    vectors = np.array(vectors, dtype=np.float64)
-    magnitude = np.abs(vectors)
-    peak = magnitude.max(axis=0)
+def _normalise_signs(vectors: np.ndarray) -> None:
+    """Flip each column, in place, so that its entry of largest magnitude is positive."""
+    peak = np.maximum(vectors.max(axis=0), -vectors.min(axis=0))
     # The first index within a relative 1e-8 of the peak: stable against rounding ties.
-    index = np.argmax(magnitude >= peak * (1.0 - 1e-8), axis=0)
+    threshold = peak * (1.0 - 1e-8)
+    index = np.argmax((vectors >= threshold) | (vectors <= -threshold), axis=0)
     signs = np.sign(vectors[index, np.arange(vectors.shape[1])])
     signs[signs == 0] = 1.0
-    return vectors * signs
+    vectors *= signs
 
 
 def _backward_errors(a, b, values, vectors) -> np.ndarray:
-    residual = a @ vectors - (b @ vectors) * values
+    return _scaled_errors(a, b, values, vectors, a @ vectors - (b @ vectors) * values)
+
+
+def _scaled_errors(a, b, values, vectors, residual) -> np.ndarray:
+    """``|A x - lambda B x| / ((|A|_1 + |lambda| |B|_1) |x|)`` column by column."""
     norm_a = spla.norm(a, 1)
     norm_b = spla.norm(b, 1)
-    scale = (norm_a + np.abs(values) * norm_b) * np.linalg.norm(vectors, axis=0)
-    return np.linalg.norm(residual, axis=0) / scale
+    # einsum for the column norms: four times as fast as np.linalg.norm(axis=0) on (n, k).
+    scale = (norm_a + np.abs(values) * norm_b) * np.sqrt(np.einsum("ij,ij->j", vectors, vectors))
+    return np.sqrt(np.einsum("ij,ij->j", residual, residual)) / scale
