@@ -464,7 +464,7 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
     # fast as (want, m) @ (m, n) followed by a transposed copy.
     vectors = basis[:size].T @ ritz
     del basis  # the largest array by far: let the final steps reuse its memory
-    values, vectors, errors = _rayleigh_ritz(a, b, vectors)
+    values, vectors, errors, columns = _ritz_pairs(a, b, vectors)
     if errors[:k].max() > 10 * target:
         raise _NotAccepted(
             f"block method: backward errors up to {errors[:k].max():.1e} after the final "
@@ -472,7 +472,8 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
         )
     # The guard vectors past the first one that has not converged say nothing.
     settled = k + int(np.argmin(np.append(errors[k:] <= 10 * target, False)))
-    bounds = errors * (norm_a + np.abs(values) * norm_b) * np.sum(vectors**2, axis=0)
+    squared_norms = np.einsum("ij,ij->j", vectors, vectors)[columns]
+    bounds = errors * (norm_a + np.abs(values) * norm_b) * squared_norms
     cluster = _largest_cluster(values[:settled], bounds[:settled])
     if cluster >= p:
         if 2 * cluster > n // 4:
@@ -484,7 +485,8 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
         result[3]["n_solves"] += n_solves
         result[3]["first_block_size"] = p
         return result
-    return values[:k], vectors[:, :k], errors[:k], info
+    # One gather makes the k wanted columns, in order, a C-ordered array of their own.
+    return values[:k], vectors[:, columns[:k]], errors[:k], info
 
 
 def _unhinted_array(rows: int, columns: int) -> np.ndarray:
@@ -680,6 +682,41 @@ def _arpack(a, b, solve, k, shift, tol, maxiter):
             "eigenvalues"
         ) from None
     return values, vectors, {"basis_size": ncv}
+
+
+#: Largest deviation of the Ritz vectors' Gram matrix ``X^T B X`` from the identity for which
+#: they are returned as they are: a tenth of the B-orthonormality the `Spectrum` promises.
+RITZ_ORTHONORMALITY = 1e-11
+
+
+def _ritz_pairs(a, b, vectors):
+    """The block method's Ritz pairs, their Rayleigh quotients and backward errors.
+
+    Ritz vectors of a basis kept B-orthogonal to `ORTHOGONALITY` are B-orthonormal to about
+    that level; when their Gram matrix is within `RITZ_ORTHONORMALITY` of the identity they are
+    returned with their Rayleigh quotients (as accurate as the Rayleigh-Ritz values: both err
+    by the square of the residual over the gap, Parlett 1998, Theorem 11.7.1), else a
+    Rayleigh-Ritz step on ``(A, B)`` makes them orthonormal to rounding. `vectors` may be
+    overwritten.
+
+    Returns the ascending eigenvalues, the vectors, the backward errors (in the order of the
+    eigenvalues) and ``columns``: ``vectors[:, columns]`` is in that order too (the Rayleigh
+    quotients of a tight cluster may come in another order than the Ritz values), so that the
+    caller gathers only the columns it keeps.
+    """
+    a_vectors = a @ vectors
+    b_vectors = b @ vectors
+    gram = vectors.T @ b_vectors
+    if np.max(np.abs(gram - np.eye(gram.shape[0]))) > RITZ_ORTHONORMALITY:
+        del a_vectors, b_vectors
+        values, vectors, errors = _rayleigh_ritz(a, b, vectors)
+        return values, vectors, errors, np.arange(values.size)
+    values = np.einsum("ij,ij->j", vectors, a_vectors) / np.diag(gram)
+    b_vectors *= values
+    a_vectors -= b_vectors
+    errors = _scaled_errors(a, b, values, vectors, a_vectors)
+    columns = np.argsort(values, kind="stable")
+    return values[columns], vectors, errors[columns], columns
 
 
 def _rayleigh_ritz(a, b, basis):
