@@ -190,6 +190,43 @@ def test_no_eigenvalue_below_the_last_is_missed(sphere4, spectra, solver):
     assert _count_below(sphere4, shift) == 30
 
 
+def test_deferred_measures_are_verified_in_the_next_read(sphere4, spectra):
+    # The block after a reorthogonalised one is measured a step late; every such measure is
+    # recorded, and the run goes on deferring only while they stay within 10 ORTHOGONALITY.
+    info = spectra["block"].info
+    assert info["deferred_measures"] >= 1
+    assert info["reorthogonalised_steps"] >= info["deferred_measures"]
+    assert 0.0 < info["largest_deferred_loss"] < 1e-9
+
+
+def test_deferral_ends_when_a_deferred_block_lost_orthogonality(sphere4, spectra, monkeypatch):
+    # Below every loss a solve leaves (~1e-15 relative), the threshold makes each measured
+    # step reorthogonalise and the first deferred block fail its check: one deferral, then a
+    # measure at every step, and the same eigenvalues within the residual bounds.
+    monkeypatch.setattr(eigen, "ORTHOGONALITY", 1e-18)
+    spec = ng.eigensolve(sphere4, 30, solver="block")
+    assert spec.info["deferred_measures"] == 1
+    assert spec.info["largest_deferred_loss"] > 10 * eigen.ORTHOGONALITY
+    reference = spectra["arpack"]
+    mu = _p1_mass_lower_bound(sphere4)
+    radius = _eigenvalue_radius(spec, mu) + _eigenvalue_radius(reference, mu)
+    np.testing.assert_array_less(np.abs(spec.eigenvalues - reference.eigenvalues), radius)
+
+
+def test_ritz_pairs_match_a_rayleigh_ritz_step(sphere4, spectra, monkeypatch):
+    # The Ritz vectors are returned as they are when B-orthonormal to RITZ_ORTHONORMALITY;
+    # forcing the Rayleigh-Ritz step changes the eigenvalues only within the residual bounds.
+    bound = eigen.RITZ_ORTHONORMALITY
+    monkeypatch.setattr(eigen, "RITZ_ORTHONORMALITY", -1.0)
+    forced = ng.eigensolve(sphere4, 30, solver="block")
+    plain = spectra["block"]
+    mu = _p1_mass_lower_bound(sphere4)
+    radius = _eigenvalue_radius(forced, mu) + _eigenvalue_radius(plain, mu)
+    np.testing.assert_array_less(np.abs(forced.eigenvalues - plain.eigenvalues), radius)
+    gram = plain.eigenvectors.T @ (sphere4.mass @ plain.eigenvectors)
+    assert np.abs(gram - np.eye(plain.k)).max() <= bound
+
+
 def test_multiplicity_larger_than_the_block_is_caught(sphere4):
     # l = 2 is an exact fivefold eigenvalue of the icosphere (an irreducible representation of
     # the icosahedral group): with blocks of 4 the guard must enlarge the block and find all 5.
