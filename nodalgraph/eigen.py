@@ -40,6 +40,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .errors import SolverError
 from .operators.base import Operator
@@ -91,8 +92,10 @@ class Spectrum:
         Counts of the run: for the block method ``n_solves`` (right-hand sides solved with the
         factorisation), ``basis_size``, ``block_size``, ``reorthogonalised_steps`` (block steps
         whose full reorthogonalisation was applied) and ``first_block_size`` when a cluster made
-        it enlarge the block; for ARPACK ``basis_size`` and, after a failed block attempt,
-        ``fallback`` (why).
+        it enlarge the block, ``deferred_measures`` (blocks whose loss of orthogonality was
+        measured a step late) and ``largest_deferred_loss``, ``first_attempt`` when a run with
+        deferred measures missed the accuracy and was repeated without them; for ARPACK
+        ``basis_size`` and, after a failed block attempt, ``fallback`` (why).
     """
 
     operator: Operator
@@ -215,6 +218,8 @@ def eigensolve(
         values, vectors = scipy.linalg.eigh(a.toarray(), b.toarray(), subset_by_index=(0, k - 1))
         method, shift, residuals = "dense (LAPACK)", 0.0, None
     else:
+        order = _locality_order(a, b)
+        a, b = a[order][:, order].tocsr(), b[order][:, order].tocsr()
         default = -float(a.diagonal().sum() / b.diagonal().sum()) / n
         if sigma is not None:
             shifts = [float(sigma)]
@@ -239,6 +244,9 @@ def eigensolve(
             )
         if tried > 1:
             info["shift_attempts"] = tried
+        unpermuted = np.empty_like(vectors, order="C")
+        unpermuted[order] = vectors
+        vectors = unpermuted
     if residuals is None:
         residuals = _backward_errors(a, b, values, vectors)
     if n == operator.n_dofs and vectors.flags.c_contiguous and vectors.flags.writeable:
@@ -254,6 +262,22 @@ def eigensolve(
     full.setflags(write=False)
     residuals.setflags(write=False)
     return Spectrum(operator, values, full, residuals, method, shift, info)
+
+
+def _locality_order(a, b) -> np.ndarray:
+    """A reordering of the DOFs that keeps the neighbours of each DOF near it in memory.
+
+    Reverse Cuthill-McKee (Cuthill and McKee 1969; George 1971, through
+    `scipy.sparse.csgraph.reverse_cuthill_mckee`) on the pattern of ``A + B``. The iterative
+    solvers run on the reordered pencil, which has the same eigenvalues, and the eigenvectors
+    are reordered back. Mesh files and subdivision number vertices in no local order (new
+    vertices of a subdivided icosphere come after all the old ones): the sparse products of
+    every Lanczos step gather rows of the block from across the whole array, and at 163,842
+    vertices ``B Z`` for a block of 8 took 2.7 times as long in the icosphere's order as in
+    this one. The factorisation chooses its own fill-reducing order either way.
+    """
+    pattern = (abs(a) + abs(b)).tocsr()
+    return np.asarray(reverse_cuthill_mckee(pattern, symmetric_mode=True), dtype=np.intp)
 
 
 def _iterative(operator, a, b, k, shift, tol, solver, factorisation, block_size, maxiter):
@@ -366,7 +390,7 @@ def _factorise(matrix: sp.csr_matrix, factorisation: str, shift: float):
     return solve_lu, "superlu"
 
 
-def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps):
+def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps, defer=True):
     """Block shift-invert Lanczos with full reorthogonalisation and one block of guard vectors.
 
     The basis ``V`` (rows of `basis`) is B-orthonormal; ``T V_j = V H_j + Z R E_j^T`` with
@@ -400,6 +424,7 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
     # rounding (below ORTHOGONALITY in every run seen, while the block after it exceeds it): its
     # measure is deferred to the next step, which reads the basis once for both blocks.
     measure, pending, late_loss = True, False, 0.0
+    deferring = defer
     next_check, last_check = want + p, None
     estimate = np.full(want, np.inf)
     recent_b = (b_block,)
@@ -420,7 +445,7 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
             late_loss = max(late_loss, loss)
         # A deferred block that turned out above 10 ORTHOGONALITY (the accepted backward error
         # follows the basis's loss of orthogonality) ends the deferral for the rest of the run.
-        deferring = late_loss <= 10 * ORTHOGONALITY
+        deferring = deferring and late_loss <= 10 * ORTHOGONALITY
         pending = not measure
         measure = not (reorthogonalised and deferring)
         recent_b = (recent_b[-1], b_block)
@@ -465,6 +490,14 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
     vectors = basis[:size].T @ ritz
     del basis  # the largest array by far: let the final steps reuse its memory
     values, vectors, errors, columns = _ritz_pairs(a, b, vectors)
+    if errors[:k].max() > 10 * target and n_unmeasured:
+        # The deferred measures are the one liberty taken with the basis: without them.
+        result = _block_lanczos(
+            a, b, shifted, solve, k, shift, target, block_size, max_steps, defer=False
+        )
+        result[3]["n_solves"] += n_solves
+        result[3]["first_attempt"] = f"backward errors up to {errors[:k].max():.1e}"
+        return result
     if errors[:k].max() > 10 * target:
         raise _NotAccepted(
             f"block method: backward errors up to {errors[:k].max():.1e} after the final "
@@ -481,7 +514,9 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
                 f"block method: a cluster of {cluster} eigenvalues is as large as the block "
                 f"({p}), so copies may be missing; use solver='arpack' or 'dense'"
             )
-        result = _block_lanczos(a, b, shifted, solve, k, shift, target, 2 * cluster, max_steps)
+        result = _block_lanczos(
+            a, b, shifted, solve, k, shift, target, 2 * cluster, max_steps, defer
+        )
         result[3]["n_solves"] += n_solves
         result[3]["first_block_size"] = p
         return result
