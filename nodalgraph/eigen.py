@@ -230,7 +230,17 @@ def eigensolve(
             tried += 1
             try:
                 values, vectors, residuals, info, method = _iterative(
-                    operator, a, b, k, shift, tol, solver, factorisation, block_size, maxiter
+                    operator,
+                    a,
+                    b,
+                    k,
+                    shift,
+                    tol,
+                    solver,
+                    factorisation,
+                    block_size,
+                    maxiter,
+                    np.argsort(order),
                 )
                 break
             except _Indefinite as exc:
@@ -244,9 +254,6 @@ def eigensolve(
             )
         if tried > 1:
             info["shift_attempts"] = tried
-        unpermuted = np.empty_like(vectors, order="C")
-        unpermuted[order] = vectors
-        vectors = unpermuted
     if residuals is None:
         residuals = _backward_errors(a, b, values, vectors)
     if n == operator.n_dofs and vectors.flags.c_contiguous and vectors.flags.writeable:
@@ -280,8 +287,13 @@ def _locality_order(a, b) -> np.ndarray:
     return np.asarray(reverse_cuthill_mckee(pattern, symmetric_mode=True), dtype=np.intp)
 
 
-def _iterative(operator, a, b, k, shift, tol, solver, factorisation, block_size, maxiter):
-    """Shift-invert at `shift`: the block method, or ARPACK (also as its fallback)."""
+def _iterative(
+    operator, a, b, k, shift, tol, solver, factorisation, block_size, maxiter, rows=None
+):
+    """Shift-invert at `shift`: the block method, or ARPACK (also as its fallback).
+
+    The eigenvectors come back with their rows in the order `rows` (all rows when None).
+    """
     shifted = (a - shift * b).tocsr()
     solve, name = _factorise(shifted, factorisation, shift)
     info: dict = {}
@@ -290,7 +302,16 @@ def _iterative(operator, a, b, k, shift, tol, solver, factorisation, block_size,
             block_size = max(8, operator.mesh.n_components + 4)
         try:
             values, vectors, residuals, info = _block_lanczos(
-                a, b, shifted, solve, k, shift, tol or BACKWARD_ERROR, int(block_size), maxiter
+                a,
+                b,
+                shifted,
+                solve,
+                k,
+                shift,
+                tol or BACKWARD_ERROR,
+                int(block_size),
+                maxiter,
+                rows=rows,
             )
             return values, vectors, residuals, info, f"block shift-invert Lanczos ({name})"
         except _Indefinite:
@@ -301,6 +322,8 @@ def _iterative(operator, a, b, k, shift, tol, solver, factorisation, block_size,
             info = {"fallback": str(exc)}
     values, vectors, arpack_info = _arpack(a, b, solve, k, shift, tol, maxiter)
     values, vectors, residuals = _rayleigh_ritz(a, b, vectors)
+    if rows is not None:
+        vectors = vectors[rows]
     if values[0] < shift:
         # Shift-invert finds the eigenvalues nearest the shift: one below it means the shift is
         # inside the spectrum (A - sigma B indefinite, which an LU factorisation does not see).
@@ -390,7 +413,9 @@ def _factorise(matrix: sp.csr_matrix, factorisation: str, shift: float):
     return solve_lu, "superlu"
 
 
-def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps, defer=True):
+def _block_lanczos(
+    a, b, shifted, solve, k, shift, target, block_size, max_steps, defer=True, rows=None
+):
     """Block shift-invert Lanczos with full reorthogonalisation and one block of guard vectors.
 
     The basis ``V`` (rows of `basis`) is B-orthonormal; ``T V_j = V H_j + Z R E_j^T`` with
@@ -493,7 +518,7 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
     if errors[:k].max() > 10 * target and n_unmeasured:
         # The deferred measures are the one liberty taken with the basis: without them.
         result = _block_lanczos(
-            a, b, shifted, solve, k, shift, target, block_size, max_steps, defer=False
+            a, b, shifted, solve, k, shift, target, block_size, max_steps, False, rows
         )
         result[3]["n_solves"] += n_solves
         result[3]["first_attempt"] = f"backward errors up to {errors[:k].max():.1e}"
@@ -515,13 +540,15 @@ def _block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps
                 f"({p}), so copies may be missing; use solver='arpack' or 'dense'"
             )
         result = _block_lanczos(
-            a, b, shifted, solve, k, shift, target, 2 * cluster, max_steps, defer
+            a, b, shifted, solve, k, shift, target, 2 * cluster, max_steps, defer, rows
         )
         result[3]["n_solves"] += n_solves
         result[3]["first_block_size"] = p
         return result
-    # One gather makes the k wanted columns, in order, a C-ordered array of their own.
-    return values[:k], vectors[:, columns[:k]], errors[:k], info
+    # One gather makes the k wanted columns, in order and with their rows in the order asked
+    # for, a C-ordered array of their own.
+    kept = vectors[:, :k] if np.array_equal(columns[:k], np.arange(k)) else vectors[:, columns[:k]]
+    return values[:k], (kept if rows is None else kept[rows]), errors[:k], info
 
 
 def _unhinted_array(rows: int, columns: int) -> np.ndarray:
