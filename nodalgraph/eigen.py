@@ -17,11 +17,14 @@ Two Krylov methods solve it:
 - ARPACK's implicitly restarted Lanczos (`scipy.sparse.linalg.eigsh`, Lehoucq, Sorensen and Yang
   1998), the verified fallback.
 
-The factorisation is a sparse Cholesky (cholespy) when it is installed, SuperLU otherwise. A final
-Rayleigh-Ritz step on ``(A, B)`` over the computed basis makes the eigenvectors B-orthonormal to
-rounding error. The block method returns a result only when every normwise backward error is at
-most ``10 tol`` and no cluster of eigenvalues (neighbours closer than their certified error
-bounds) is as large as the block; otherwise it repeats with a block twice the cluster, and
+The factorisation is a sparse Cholesky (cholespy) when it is installed, SuperLU otherwise. Both
+Krylov methods run on the DOFs in reverse Cuthill-McKee order, for the locality of the sparse
+products, and return the eigenvectors in the operator's order. The block method's Ritz vectors
+are returned with their Rayleigh quotients when they are B-orthonormal to `RITZ_ORTHONORMALITY`,
+else (and for ARPACK) a Rayleigh-Ritz step on ``(A, B)`` makes them B-orthonormal to rounding
+error. The block method returns a result only when every normwise backward error is at most
+``10 tol`` and no cluster of eigenvalues (neighbours closer than their certified error bounds)
+is as large as the block; otherwise it repeats with a block twice the cluster, and
 ``solver="auto"`` falls back to ARPACK when it cannot vouch for a result.
 
 Why a block method: at 163,842 vertices and k = 50, ARPACK spends about two thirds of its time
@@ -29,6 +32,10 @@ in its own bookkeeping (one vector at a time against a basis of 2k + 1, a memory
 matrix-vector product each), and one solve per step. The block method streams the basis once or
 twice per block of 8, and solves 8 right-hand sides per call, about 2.5 times cheaper per
 right-hand side with cholespy; it needs more solves (about 290 against ARPACK's 215) but less time.
+The loss of orthogonality it keeps in check grows by a factor of about 100 a step (the spread of
+``T``'s spectrum over the coupling of the blocks, amplified by the solves' rounding), so a full
+reorthogonalisation is due every other step; the block after one is measured a step late, in
+the same read of the basis as the next (see `_lanczos_step`).
 """
 
 from __future__ import annotations
