@@ -223,7 +223,8 @@ def eigensolve(
     info: dict = {}
     if solver == "dense" or (solver == "auto" and n <= DENSE_LIMIT):
         values, vectors = scipy.linalg.eigh(a.toarray(), b.toarray(), subset_by_index=(0, k - 1))
-        method, shift, residuals = "dense (LAPACK)", 0.0, None
+        method, shift = "dense (LAPACK)", 0.0
+        residuals = _backward_errors(a, b, values, vectors)
     else:
         order = _locality_order(a, b)
         a, b = a[order][:, order].tocsr(), b[order][:, order].tocsr()
@@ -261,8 +262,6 @@ def eigensolve(
             )
         if tried > 1:
             info["shift_attempts"] = tried
-    if residuals is None:
-        residuals = _backward_errors(a, b, values, vectors)
     if n == operator.n_dofs and vectors.flags.c_contiguous and vectors.flags.writeable:
         full = vectors  # a fresh array of the solver's: no second copy of (n, k) floats
     else:
@@ -617,8 +616,6 @@ def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False):
     m, p = basis.shape[0], image.shape[1]
     local = basis[m - p * len(recent_b) :]
     coefficients = np.zeros((m, p))
-    # Products with the basis as (p, n) @ (n, m) and (p, m) @ (m, n): OpenBLAS streams the
-    # basis rows about twice as fast in this orientation as in (n, m) @ (m, p).
     projection = np.vstack([b_recent.T @ image for b_recent in recent_b])
     # The product with the last one or two blocks is short: (n, 2p) @ (2p, p), subtracted in
     # place, is twice as fast as the transposed orientation with its strided subtraction.
