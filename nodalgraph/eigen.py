@@ -446,10 +446,12 @@ def _block_lanczos(
         )
     norm_a = spla.norm(a, 1)
     norm_b = spla.norm(b, 1)
-    basis = _unhinted_array(capacity, n)
+    basis, prefault = _unhinted_array(capacity, n)
+    faulted = 0  # rows of the basis backed by memory
     projected = np.zeros((capacity, capacity))
     rng = np.random.default_rng(START_SEED)
     block, b_block, _, _ = _b_orthonormalise(rng.standard_normal((n, p)), basis[:0], b, rng)
+    basis[:p] = block.T
     size = n_solves = n_reorthogonalised = n_unmeasured = 0
     # After a full reorthogonalisation the next block's loss is at the level of the solves'
     # rounding (below ORTHOGONALITY in every run seen, while the block after it exceeds it): its
@@ -462,13 +464,14 @@ def _block_lanczos(
     # The solves write into one buffer: a fresh 10 MB array a step costs its page faults.
     image = None
     while size + 2 * p <= capacity and estimate[:k].max() > target:
-        for start in range(0, n, 4096):  # by cache-sized pieces: twice as fast as at once
-            basis[size : size + p, start : start + 4096] = block[start : start + 4096].T
-        size += p
+        size += p  # the last block is in the basis (each step writes the next one there)
+        if size + p > faulted:
+            faulted, start = min(capacity, size + 8 * p), faulted
+            prefault(start, faulted)
         image = solve(b_block, image)
         n_solves += p
         block, b_block, coefficients, coupling, reorthogonalised, loss = _lanczos_step(
-            image, basis[:size], recent_b, b, rng, measure, pending
+            image, basis[:size], recent_b, b, rng, measure, pending, basis[size : size + p]
         )
         n_reorthogonalised += reorthogonalised
         n_unmeasured += not measure
@@ -519,7 +522,7 @@ def _block_lanczos(
     # (n, m) @ (m, want) writes the C-ordered result the sparse products want directly: twice as
     # fast as (want, m) @ (m, n) followed by a transposed copy.
     vectors = basis[:size].T @ ritz
-    del basis  # the largest array by far: let the final steps reuse its memory
+    del basis, prefault  # the largest array by far: let the final steps reuse its memory
     values, vectors, errors, columns = _ritz_pairs(a, b, vectors)
     if errors[:k].max() > 10 * target and n_unmeasured:
         # The deferred measures are the one liberty taken with the basis: without them.
@@ -553,12 +556,20 @@ def _block_lanczos(
         return result
     # One gather makes the k wanted columns, in order and with their rows in the order asked
     # for, a C-ordered array of their own.
-    kept = vectors[:, :k] if np.array_equal(columns[:k], np.arange(k)) else vectors[:, columns[:k]]
-    return values[:k], (kept if rows is None else kept[rows]), errors[:k], info
+    rows = np.arange(n) if rows is None else rows
+    if np.array_equal(columns[:k], np.arange(k)):
+        kept = vectors[rows, :k]
+    else:
+        kept = vectors[rows[:, None], columns[:k]]
+    return values[:k], kept, errors[:k], info
 
 
-def _unhinted_array(rows: int, columns: int) -> np.ndarray:
-    """An uninitialised float64 array in ordinary 4 KiB pages (Linux; `np.empty` elsewhere).
+#: ``madvise(2)``'s MADV_POPULATE_WRITE (Linux 5.14), which Python's `mmap` does not name.
+_MADV_POPULATE_WRITE = 23
+
+
+def _unhinted_array(rows: int, columns: int):
+    """An uninitialised float64 array in ordinary 4 KiB pages, and a function pre-faulting rows.
 
     NumPy advises the kernel to back large arrays with huge pages; with transparent huge pages
     in ``madvise`` mode and ``defrag=madvise`` (the usual Linux default) every first touch of
@@ -566,13 +577,29 @@ def _unhinted_array(rows: int, columns: int) -> np.ndarray:
     then streamed, so 4 KiB pages read as fast; writing the 370 MB basis of a 163,842-vertex
     mesh first took 0.14 s in them against 0.07 to 1.1 s in huge pages (their availability
     decides), on the benchmark machine.
+
+    ``prefault(start, stop)`` asks the kernel to back rows ``start:stop`` at once
+    (MADV_POPULATE_WRITE): one call in place of a page fault per 4 KiB page, 0.31 s against
+    0.44 s for writing 296 rows of 163,842 floats into fresh memory on the benchmark machine.
+    It does nothing where the advice is unknown (other systems, Linux before 5.14).
     """
     advice = getattr(mmap, "MADV_NOHUGEPAGE", None)
     if advice is None or not hasattr(mmap, "MAP_ANONYMOUS"):
-        return np.empty((rows, columns))
+        return np.empty((rows, columns)), lambda start, stop: None
     memory = mmap.mmap(-1, max(rows * columns, 1) * 8, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
     memory.madvise(advice)
-    return np.frombuffer(memory, dtype=np.float64, count=rows * columns).reshape(rows, columns)
+    supported = [True]
+
+    def prefault(start: int, stop: int) -> None:
+        first = start * columns * 8 // mmap.PAGESIZE * mmap.PAGESIZE
+        if supported[0] and stop > start:
+            try:
+                memory.madvise(_MADV_POPULATE_WRITE, first, stop * columns * 8 - first)
+            except OSError:  # EINVAL: a kernel without the advice; the writes fault as usual
+                supported[0] = False
+
+    array = np.frombuffer(memory, dtype=np.float64, count=rows * columns)
+    return array.reshape(rows, columns), prefault
 
 
 def _steps_to_target(current, last_check, size, p, target):
@@ -592,7 +619,7 @@ def _steps_to_target(current, last_check, size, p, target):
     return int(np.clip(0.5 * np.log(target / current) / np.log(rate), 1, 3))
 
 
-def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False):
+def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False, out=None):
     """Orthonormalise the image ``T Z_j`` of the last block: one block Lanczos step.
 
     The three-term block recurrence against the last one or two blocks (whose B-products
@@ -609,9 +636,10 @@ def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False):
     of the basis as the new block's coefficients (a product with 2p columns costs about as
     much as one with p: the read of the basis dominates).
 
-    Returns ``Q`` (n, p), ``B Q``, the coefficients ``basis B image`` (m, p), ``R`` (p, p)
-    with ``image = basis^T coefficients + Q R``, whether the full pass was applied, and the
-    measured loss of the pending block (0 without one).
+    Returns ``Q`` (n, p; written transposed into `out` when given, and then a view of it),
+    ``B Q``, the coefficients ``basis B image`` (m, p), ``R`` (p, p) with
+    ``image = basis^T coefficients + Q R``, whether the full pass was applied, and the measured
+    loss of the pending block (0 without one).
     """
     m, p = basis.shape[0], image.shape[1]
     local = basis[m - p * len(recent_b) :]
@@ -641,7 +669,7 @@ def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False):
         b_block = b @ block
     # |image|_B^2 = |projection|^2 + |block|_B^2 by Pythagoras in the B inner product.
     scale = np.sqrt(np.max(np.sum(projection**2, axis=0) + norms**2))
-    q, b_q, coupling = _orthonormalise_within(block, b_block, basis, b, rng, scale)
+    q, b_q, coupling = _orthonormalise_within(block, b_block, basis, b, rng, scale, out)
     return q, b_q, coefficients, coupling, reorthogonalise, loss
 
 
@@ -666,7 +694,7 @@ def _b_orthonormalise(block, basis, b, rng):
     return q, b_q, coefficients, coupling
 
 
-def _orthonormalise_within(block, b_block, basis, b, rng, scale):
+def _orthonormalise_within(block, b_block, basis, b, rng, scale, out=None):
     """``block = Q R`` with ``Q`` B-orthonormal, from the Gram matrix's eigendecomposition.
 
     The orthogonality error of one sweep is about ``eps cond(gram)`` (Yamamoto et al. 2015,
@@ -674,7 +702,9 @@ def _orthonormalise_within(block, b_block, basis, b, rng, scale):
     ``B (Z M) = (B Z) M`` rather than a sparse product.
     Directions whose B-norm fell below 1e-10 of `scale` (the norm before the projections) are
     numerically inside the span of `basis` (an invariant subspace); they are replaced by random
-    directions orthogonal to it, with zero rows in ``R``. Returns ``Q``, ``B Q`` and ``R``.
+    directions orthogonal to it, with zero rows in ``R``. Returns ``Q``, ``B Q`` and ``R``;
+    with `out` (p, n), ``Q^T`` is written there by the last product and ``Q`` is a view of it
+    (one pass over the block where a product and a transposed copy make two).
     """
     p = block.shape[1]
     coupling = np.eye(p)
@@ -696,12 +726,16 @@ def _orthonormalise_within(block, b_block, basis, b, rng, scale):
             coupling = step @ coupling
             continue
         transform = q / np.sqrt(s)
-        block = block @ transform
-        b_block = b_block @ transform
+        last = sweep == 1 or s[0] >= 1e-3 * s[-1]
+        if last and out is not None:
+            block = np.matmul(transform.T, block.T, out=out).T
+        else:
+            block = np.ascontiguousarray(block @ transform)
+        b_block = np.ascontiguousarray(b_block @ transform)
         coupling = (np.sqrt(s)[:, None] * q.T) @ coupling
-        if s[0] >= 1e-3 * s[-1]:
+        if last:
             break
-    return np.ascontiguousarray(block), np.ascontiguousarray(b_block), coupling
+    return block, b_block, coupling
 
 
 def _largest_cluster(values, bounds):

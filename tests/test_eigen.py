@@ -371,12 +371,17 @@ def test_default_shift_that_fails_to_factorise_is_replaced():
     assert np.allclose(spectrum.eigenvalues, dense.eigenvalues, rtol=0, atol=1e-9)
 
 
-@pytest.mark.parametrize("shape", [(0, 5), (3, 5), (1, 1)])
+@pytest.mark.parametrize("shape", [(0, 5), (3, 5), (1, 1), (7, 1531)])
 def test_basis_array_is_a_writable_c_ordered_float64_array(shape):
     """The block method's basis (4 KiB pages on Linux) behaves as `np.empty` would."""
-    array = eigen._unhinted_array(*shape)
+    array, prefault = eigen._unhinted_array(*shape)
     assert array.shape == shape and array.dtype == np.float64
     assert array.flags.c_contiguous and array.flags.writeable
-    array[...] = np.arange(array.size, dtype=np.float64).reshape(shape)
+    half = shape[0] // 2
+    array[:half] = np.arange(half * shape[1], dtype=np.float64).reshape(half, shape[1])
+    # Pre-faulting rows (from a start that is not on a page boundary) keeps what is written.
+    prefault(half // 2, shape[0])
+    prefault(0, 0)
+    array[half:] = np.arange(half * shape[1], array.size, dtype=np.float64).reshape(-1, shape[1])
     # Rows are where a C-ordered array puts them: the block loop writes whole rows.
     np.testing.assert_array_equal(array.ravel(), np.arange(array.size))
