@@ -466,7 +466,7 @@ def _block_lanczos(
     while size + 2 * p <= capacity and estimate[:k].max() > target:
         size += p  # the last block is in the basis (each step writes the next one there)
         if size + p > faulted:
-            faulted, start = min(capacity, size + 8 * p), faulted
+            faulted, start = min(capacity, size + 2 * p), faulted
             prefault(start, faulted)
         image = solve(b_block, image)
         n_solves += p
