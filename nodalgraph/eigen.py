@@ -522,7 +522,9 @@ def _block_lanczos(
     # (n, m) @ (m, want) writes the C-ordered result the sparse products want directly: twice as
     # fast as (want, m) @ (m, n) followed by a transposed copy.
     vectors = basis[:size].T @ ritz
-    del basis, prefault  # the largest array by far: let the final steps reuse its memory
+    # The largest array by far: let the final steps reuse its memory (the last block is a view
+    # of it, and the pre-faulting function holds its mapping).
+    del basis, prefault, block
     values, vectors, errors, columns = _ritz_pairs(a, b, vectors)
     if errors[:k].max() > 10 * target and n_unmeasured:
         # The deferred measures are the one liberty taken with the basis: without them.
