@@ -466,8 +466,8 @@ def _block_lanczos(
     while size + 2 * p <= capacity and estimate[:k].max() > target:
         size += p  # the last block is in the basis (each step writes the next one there)
         if size + p > faulted:
-            faulted, start = min(capacity, size + 2 * p), faulted
-            prefault(start, faulted)
+            prefault(faulted, min(capacity, size + 2 * p))
+            faulted = min(capacity, size + 2 * p)
         image = solve(b_block, image)
         n_solves += p
         block, b_block, coefficients, coupling, reorthogonalised, loss = _lanczos_step(
@@ -590,15 +590,16 @@ def _unhinted_array(rows: int, columns: int):
         return np.empty((rows, columns)), lambda start, stop: None
     memory = mmap.mmap(-1, max(rows * columns, 1) * 8, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
     memory.madvise(advice)
-    supported = [True]
+    supported = True
 
     def prefault(start: int, stop: int) -> None:
+        nonlocal supported
         first = start * columns * 8 // mmap.PAGESIZE * mmap.PAGESIZE
-        if supported[0] and stop > start:
+        if supported and stop > start:
             try:
                 memory.madvise(_MADV_POPULATE_WRITE, first, stop * columns * 8 - first)
             except OSError:  # EINVAL: a kernel without the advice; the writes fault as usual
-                supported[0] = False
+                supported = False
 
     array = np.frombuffer(memory, dtype=np.float64, count=rows * columns)
     return array.reshape(rows, columns), prefault
@@ -732,8 +733,8 @@ def _orthonormalise_within(block, b_block, basis, b, rng, scale, out=None):
         if last and out is not None:
             block = np.matmul(transform.T, block.T, out=out).T
         else:
-            block = np.ascontiguousarray(block @ transform)
-        b_block = np.ascontiguousarray(b_block @ transform)
+            block = block @ transform  # C-ordered, as the products of C-ordered blocks are
+        b_block = b_block @ transform
         coupling = (np.sqrt(s)[:, None] * q.T) @ coupling
         if last:
             break
