@@ -465,13 +465,16 @@ def _block_lanczos(
     image = None
     while size + 2 * p <= capacity and estimate[:k].max() > target:
         size += p  # the last block is in the basis (each step writes the next one there)
-        if size + p > faulted:
-            prefault(faulted, min(capacity, size + 2 * p))
-            faulted = min(capacity, size + 2 * p)
+        if size + 3 * p > faulted:
+            prefault(faulted, min(capacity, size + 4 * p))
+            faulted = min(capacity, size + 4 * p)
         image = solve(b_block, image)
         n_solves += p
+        # The two blocks of rows after the new one are pre-faulted and not yet written: scratch
+        # memory for the step's (n, 2p) temporaries (fresh arrays would cost their page faults).
+        scratch = basis[size + p : size + 3 * p] if size + 3 * p <= capacity else None
         block, b_block, coefficients, coupling, reorthogonalised, loss = _lanczos_step(
-            image, basis[:size], recent_b, b, rng, measure, pending, basis[size : size + p]
+            image, basis[:size], recent_b, b, rng, measure, pending, basis[size : size + p], scratch
         )
         n_reorthogonalised += reorthogonalised
         n_unmeasured += not measure
@@ -519,12 +522,15 @@ def _block_lanczos(
             f"vectors, largest backward error {estimate[:k].max():.1e} > {target:.0e}); raise "
             "maxiter, loosen tol, or use solver='arpack'"
         )
-    # (n, m) @ (m, want) writes the C-ordered result the sparse products want directly: twice as
-    # fast as (want, m) @ (m, n) followed by a transposed copy.
-    vectors = basis[:size].T @ ritz
+    # (want, m) @ (m, n) reads the basis rows in order; with the transposed copy into the
+    # C-ordered array that the sparse products want, 0.37 against 0.56 s for (n, m) @ (m, want)
+    # at 163,842 vertices (288 rows, 58 columns).
+    transposed = ritz.T @ basis[:size]
     # The largest array by far: let the final steps reuse its memory (the last block is a view
     # of it, and the pre-faulting function holds its mapping).
     del basis, prefault, block
+    vectors = np.ascontiguousarray(transposed.T)
+    del transposed
     values, vectors, errors, columns = _ritz_pairs(a, b, vectors)
     if errors[:k].max() > 10 * target and n_unmeasured:
         # The deferred measures are the one liberty taken with the basis: without them.
@@ -622,7 +628,9 @@ def _steps_to_target(current, last_check, size, p, target):
     return int(np.clip(0.5 * np.log(target / current) / np.log(rate), 1, 3))
 
 
-def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False, out=None):
+def _lanczos_step(
+    image, basis, recent_b, b, rng, measure=True, pending=False, out=None, scratch=None
+):
     """Orthonormalise the image ``T Z_j`` of the last block: one block Lanczos step.
 
     The three-term block recurrence against the last one or two blocks (whose B-products
@@ -638,6 +646,9 @@ def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False, o
     loss of orthogonality against the rest, ``max |V^T B Z_j|``, is measured in the same read
     of the basis as the new block's coefficients (a product with 2p columns costs about as
     much as one with p: the read of the basis dominates).
+
+    `scratch`, when given, is memory for 2p rows of the basis's length that this step may
+    overwrite (the (n, 2p) operand of the merged measure, then the update's product).
 
     Returns ``Q`` (n, p; written transposed into `out` when given, and then a view of it),
     ``B Q``, the coefficients ``basis B image`` (m, p), ``R`` (p, p) with
@@ -660,14 +671,17 @@ def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False, o
         # (m, n) @ (n, p) reads the basis rows in order: 1.6 times as fast as (p, n) @ (n, m)
         # for the measure, while (p, m) @ (m, n) is the fast orientation for the update.
         if pending:
-            products = basis @ np.hstack([b_block, recent_b[-1]])
+            both = None if scratch is None else scratch.reshape(-1, 2 * p)
+            both = np.concatenate([b_block, recent_b[-1]], axis=1, out=both)
+            products = basis @ both
             correction = products[:, :p]
             loss = float(np.max(np.abs(products[: m - p, p:]), initial=0.0))
         else:
             correction = basis @ b_block
         reorthogonalise = bool(np.max(np.abs(correction) / norms) > ORTHOGONALITY)
     if reorthogonalise:
-        block -= (correction.T @ basis).T
+        update = None if scratch is None else scratch[:p]
+        block -= np.matmul(correction.T, basis, out=update).T
         coefficients += correction
         b_block = b @ block
     # |image|_B^2 = |projection|^2 + |block|_B^2 by Pythagoras in the B inner product.
