@@ -531,7 +531,7 @@ def _block_lanczos(
     del basis, prefault, block
     vectors = np.ascontiguousarray(transposed.T)
     del transposed
-    values, vectors, errors, columns = _ritz_pairs(a, b, vectors)
+    values, vectors, errors, columns = _ritz_pairs(a, b, vectors, (norm_a, norm_b))
     if errors[:k].max() > 10 * target and n_unmeasured:
         # The deferred measures are the one liberty taken with the basis: without them.
         result = _block_lanczos(
@@ -806,7 +806,7 @@ def _arpack(a, b, solve, k, shift, tol, maxiter):
 RITZ_ORTHONORMALITY = 1e-11
 
 
-def _ritz_pairs(a, b, vectors):
+def _ritz_pairs(a, b, vectors, norms=None):
     """The block method's Ritz pairs, their Rayleigh quotients and backward errors.
 
     Ritz vectors of a basis kept B-orthogonal to `ORTHOGONALITY` are B-orthonormal to about
@@ -819,24 +819,25 @@ def _ritz_pairs(a, b, vectors):
     Returns the ascending eigenvalues, the vectors, the backward errors (in the order of the
     eigenvalues) and ``columns``: ``vectors[:, columns]`` is in that order too (the Rayleigh
     quotients of a tight cluster may come in another order than the Ritz values), so that the
-    caller gathers only the columns it keeps.
+    caller gathers only the columns it keeps. `norms` are ``(|A|_1, |B|_1)`` when the caller
+    has them.
     """
     a_vectors = a @ vectors
     b_vectors = b @ vectors
     gram = vectors.T @ b_vectors
     if np.max(np.abs(gram - np.eye(gram.shape[0]))) > RITZ_ORTHONORMALITY:
         del a_vectors, b_vectors
-        values, vectors, errors = _rayleigh_ritz(a, b, vectors)
+        values, vectors, errors = _rayleigh_ritz(a, b, vectors, norms)
         return values, vectors, errors, np.arange(values.size)
     values = np.einsum("ij,ij->j", vectors, a_vectors) / np.diag(gram)
     b_vectors *= values
     a_vectors -= b_vectors
-    errors = _scaled_errors(a, b, values, vectors, a_vectors)
+    errors = _scaled_errors(a, b, values, vectors, a_vectors, norms)
     columns = np.argsort(values, kind="stable")
     return values[columns], vectors, errors[columns], columns
 
 
-def _rayleigh_ritz(a, b, basis):
+def _rayleigh_ritz(a, b, basis, norms=None):
     """Eigenpairs of the projected pencil, B-orthonormal to rounding, and their backward errors.
 
     Returns the ascending eigenvalues, the vectors ``X = basis C`` and the normwise backward
@@ -858,7 +859,7 @@ def _rayleigh_ritz(a, b, basis):
     b_vectors = np.matmul(b_basis, coefficients, out=a_basis)
     b_vectors *= values
     residual -= b_vectors
-    return values, vectors, _scaled_errors(a, b, values, vectors, residual)
+    return values, vectors, _scaled_errors(a, b, values, vectors, residual, norms)
 
 
 def _normalise_signs(vectors: np.ndarray) -> None:
@@ -876,10 +877,12 @@ def _backward_errors(a, b, values, vectors) -> np.ndarray:
     return _scaled_errors(a, b, values, vectors, a @ vectors - (b @ vectors) * values)
 
 
-def _scaled_errors(a, b, values, vectors, residual) -> np.ndarray:
-    """``|A x - lambda B x| / ((|A|_1 + |lambda| |B|_1) |x|)`` column by column."""
-    norm_a = spla.norm(a, 1)
-    norm_b = spla.norm(b, 1)
+def _scaled_errors(a, b, values, vectors, residual, norms=None) -> np.ndarray:
+    """``|A x - lambda B x| / ((|A|_1 + |lambda| |B|_1) |x|)`` column by column.
+
+    `norms` are ``(|A|_1, |B|_1)`` when the caller has them (20 ms each at 163,842 vertices).
+    """
+    norm_a, norm_b = norms if norms is not None else (spla.norm(a, 1), spla.norm(b, 1))
     # einsum for the column norms: four times as fast as np.linalg.norm(axis=0) on (n, k).
     scale = (norm_a + np.abs(values) * norm_b) * np.sqrt(np.einsum("ij,ij->j", vectors, vectors))
     return np.sqrt(np.einsum("ij,ij->j", residual, residual)) / scale
