@@ -462,7 +462,7 @@ def _block_lanczos(
     estimate = np.full(want, np.inf)
     recent_b = (b_block,)
     # The solves write into one buffer: a fresh 10 MB array a step costs its page faults.
-    image = None
+    image = scratch = None
     while size + 2 * p <= capacity and estimate[:k].max() > target:
         size += p  # the last block is in the basis (each step writes the next one there)
         if size + 3 * p > faulted:
@@ -526,9 +526,9 @@ def _block_lanczos(
     # C-ordered array that the sparse products want, 0.37 against 0.56 s for (n, m) @ (m, want)
     # at 163,842 vertices (288 rows, 58 columns).
     transposed = ritz.T @ basis[:size]
-    # The largest array by far: let the final steps reuse its memory (the last block is a view
-    # of it, and the pre-faulting function holds its mapping).
-    del basis, prefault, block
+    # The largest array by far: let the final steps reuse its memory (the last block and the
+    # scratch rows are views of it, and the pre-faulting function holds its mapping).
+    del basis, prefault, block, scratch
     vectors = np.ascontiguousarray(transposed.T)
     del transposed
     values, vectors, errors, columns = _ritz_pairs(a, b, vectors, (norm_a, norm_b))
