@@ -8,8 +8,9 @@ Every run is a fresh subprocess pinned to one BLAS thread, so that its peak resi
 (``ru_maxrss``, which counts the C allocations of CHOLMOD, SuperLU and ARPACK that tracemalloc
 misses) belongs to that run alone. Only the eigensolve is timed (the mesh and the matrices are
 built before the clock starts); the table reports the median of the repeats, the peak memory of
-the worker process and the largest relative eigenvalue difference from the peer of the row's
-kind (LaPy for ``fem_linear``, SciPy's eigsh with SuperLU otherwise).
+the worker process, the median over the rounds of the time as a share of the peer's time in the
+same round, and the largest relative eigenvalue difference from the peer of the row's kind (LaPy
+for ``fem_linear``, SciPy's eigsh with SuperLU otherwise).
 
 Methods:
 
@@ -118,7 +119,16 @@ def _print_row(kind, subdivisions, method, runs, values, errors, peer) -> None:
     if method in errors:
         print(f"{kind:<12} {subdivisions:>9} {'':>8} {method:<18} failed: {errors[method]}")
         return
-    seconds = [r["seconds"] for r in runs]
+    method_runs, peer_runs = runs[method], runs.get(peer, [])
+    seconds = [r["seconds"] for r in method_runs]
+    # Each round runs every method once, within a minute or two: the ratio of a round's two
+    # times cancels most of the drift of this shared machine's speed between rounds.
+    if method != peer and peer_runs and len(peer_runs) == len(method_runs):
+        ratios = [m["seconds"] / q["seconds"] for m, q in zip(method_runs, peer_runs, strict=True)]
+        share = f"{np.median(ratios):.0%}"
+    else:
+        share = "-"
+    runs = method_runs
     peak = max(r["peak_mb"] for r in runs)
     solve = max(r["peak_mb"] - r["before_mb"] for r in runs)
     if method == peer:
@@ -130,7 +140,7 @@ def _print_row(kind, subdivisions, method, runs, values, errors, peer) -> None:
     print(
         f"{kind:<12} {runs[0]['n_vertices']:>9,} {runs[0]['n_dofs']:>8,} "
         f"{method:<18} {np.median(seconds):>9.2f} {min(seconds):>7.2f} "
-        f"{peak:>8.0f} {solve:>8.0f}  {difference}",
+        f"{peak:>8.0f} {solve:>8.0f} {share:>6}  {difference}",
         flush=True,
     )
 
@@ -158,7 +168,7 @@ def main(argv=None) -> None:
     )
     header = (
         f"{'kind':<12} {'vertices':>9} {'n_dofs':>8} {'method':<18} {'median s':>9} "
-        f"{'min s':>7} {'peak MB':>8} {'solve MB':>8}  max|dl|/l vs peer"
+        f"{'min s':>7} {'peak MB':>8} {'solve MB':>8} {'share':>6}  max|dl|/l vs peer"
     )
     print(header)
     print("-" * len(header))
@@ -184,7 +194,7 @@ def main(argv=None) -> None:
                             runs[method].append(figures)
                             values[method] = result
                 for method in kind_methods:
-                    _print_row(kind, subdivisions, method, runs[method], values, errors, peer)
+                    _print_row(kind, subdivisions, method, runs, values, errors, peer)
     load = os.getloadavg()
     print(f"# load average at end {load[0]:.2f} (other engineers share this machine)")
 
