@@ -462,19 +462,16 @@ def _block_lanczos(
     estimate = np.full(want, np.inf)
     recent_b = (b_block,)
     # The solves write into one buffer: a fresh 10 MB array a step costs its page faults.
-    image = scratch = None
+    image = None
     while size + 2 * p <= capacity and estimate[:k].max() > target:
         size += p  # the last block is in the basis (each step writes the next one there)
-        if size + 3 * p > faulted:
-            prefault(faulted, min(capacity, size + 4 * p))
-            faulted = min(capacity, size + 4 * p)
+        if size + p > faulted:
+            prefault(faulted, min(capacity, size + 2 * p))
+            faulted = min(capacity, size + 2 * p)
         image = solve(b_block, image)
         n_solves += p
-        # The two blocks of rows after the new one are pre-faulted and not yet written: scratch
-        # memory for the step's (n, 2p) temporaries (fresh arrays would cost their page faults).
-        scratch = basis[size + p : size + 3 * p] if size + 3 * p <= capacity else None
         block, b_block, coefficients, coupling, reorthogonalised, loss = _lanczos_step(
-            image, basis[:size], recent_b, b, rng, measure, pending, basis[size : size + p], scratch
+            image, basis[:size], recent_b, b, rng, measure, pending, basis[size : size + p]
         )
         n_reorthogonalised += reorthogonalised
         n_unmeasured += not measure
@@ -526,9 +523,9 @@ def _block_lanczos(
     # C-ordered array that the sparse products want, 0.37 against 0.56 s for (n, m) @ (m, want)
     # at 163,842 vertices (288 rows, 58 columns).
     transposed = ritz.T @ basis[:size]
-    # The largest array by far: let the final steps reuse its memory (the last block and the
-    # scratch rows are views of it, and the pre-faulting function holds its mapping).
-    del basis, prefault, block, scratch
+    # The largest array by far: let the final steps reuse its memory (the last block is a view
+    # of it, and the pre-faulting function holds its mapping).
+    del basis, prefault, block
     vectors = np.ascontiguousarray(transposed.T)
     del transposed
     values, vectors, errors, columns = _ritz_pairs(a, b, vectors, (norm_a, norm_b))
@@ -628,9 +625,7 @@ def _steps_to_target(current, last_check, size, p, target):
     return int(np.clip(0.5 * np.log(target / current) / np.log(rate), 1, 3))
 
 
-def _lanczos_step(
-    image, basis, recent_b, b, rng, measure=True, pending=False, out=None, scratch=None
-):
+def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False, out=None):
     """Orthonormalise the image ``T Z_j`` of the last block: one block Lanczos step.
 
     The three-term block recurrence against the last one or two blocks (whose B-products
@@ -646,9 +641,6 @@ def _lanczos_step(
     loss of orthogonality against the rest, ``max |V^T B Z_j|``, is measured in the same read
     of the basis as the new block's coefficients (a product with 2p columns costs about as
     much as one with p: the read of the basis dominates).
-
-    `scratch`, when given, is memory for 2p rows of the basis's length that this step may
-    overwrite (the (n, 2p) operand of the merged measure, then the update's product).
 
     Returns ``Q`` (n, p; written transposed into `out` when given, and then a view of it),
     ``B Q``, the coefficients ``basis B image`` (m, p), ``R`` (p, p) with
@@ -671,17 +663,14 @@ def _lanczos_step(
         # (m, n) @ (n, p) reads the basis rows in order: 1.6 times as fast as (p, n) @ (n, m)
         # for the measure, while (p, m) @ (m, n) is the fast orientation for the update.
         if pending:
-            both = None if scratch is None else scratch.reshape(-1, 2 * p)
-            both = np.concatenate([b_block, recent_b[-1]], axis=1, out=both)
-            products = basis @ both
+            products = basis @ np.hstack([b_block, recent_b[-1]])
             correction = products[:, :p]
             loss = float(np.max(np.abs(products[: m - p, p:]), initial=0.0))
         else:
             correction = basis @ b_block
         reorthogonalise = bool(np.max(np.abs(correction) / norms) > ORTHOGONALITY)
     if reorthogonalise:
-        update = None if scratch is None else scratch[:p]
-        block -= np.matmul(correction.T, basis, out=update).T
+        block -= (correction.T @ basis).T
         coefficients += correction
         b_block = b @ block
     # |image|_B^2 = |projection|^2 + |block|_B^2 by Pythagoras in the B inner product.
