@@ -503,7 +503,8 @@ def _block_lanczos(
         residual = np.sqrt(np.maximum(np.sum(weights * (gram @ weights), axis=0), 0.0)) / theta
         # |x|_2 >= 1/sqrt(|B|_1) for a B-unit x, so this bounds the backward error from above.
         estimate = residual * np.sqrt(norm_b) / (norm_a + np.abs(values) * norm_b)
-        next_check = size + p * _steps_to_target(estimate[:k].max(), last_check, size, p, target)
+        skip = _steps_to_target(estimate[:k].max(), last_check, size, p, target, n)
+        next_check = size + p * skip
         last_check = (size, estimate[:k].max())
     info = {
         "n_solves": n_solves,
@@ -608,21 +609,43 @@ def _unhinted_array(rows: int, columns: int):
     return array.reshape(rows, columns), prefault
 
 
-def _steps_to_target(current, last_check, size, p, target):
-    """Block steps to skip before the next convergence check.
+def _steps_to_target(current, last_check, size, p, target, n):
+    """Block steps to take before the next convergence check.
 
     Residuals of Krylov methods fall about geometrically once the wanted Ritz values have
     settled (Saad 2011, Section 6.6); half the steps that the rate seen since the last check
-    predicts, and at most three, keeps the checks few without overshooting much when the
-    rate changes (it speeds up once the Ritz values settle, Parlett 1998, Section 12.4).
+    predicts keeps the checks few without overshooting much when the rate changes (it speeds up
+    once the Ritz values settle, Parlett 1998, Section 12.4); at most three steps. On small
+    meshes a check's dense eigensolve costs more than a step (`_check_cost`): then the predicted
+    steps themselves (overshooting by one at worst while the rate holds), at most about twice a
+    check's cost, and that cost when there is no rate yet.
     """
-    if last_check is None or current <= target:
+    cost = _check_cost(size, p, n)
+    cap = max(3, int(np.ceil(2 * cost)))
+    if current <= target:
         return 1
-    last_size, last_value = last_check
-    rate = (current / last_value) ** (p / (size - last_size))
-    if not 0.0 < rate < 1.0:
-        return 1
-    return int(np.clip(0.5 * np.log(target / current) / np.log(rate), 1, 3))
+    if last_check is not None:
+        last_size, last_value = last_check
+        rate = (current / last_value) ** (p / (size - last_size))
+        if 0.0 < rate < 1.0:
+            predicted = np.log(target / current) / np.log(rate)
+            if cost < 1.0:
+                return int(np.clip(0.5 * predicted, 1, cap))
+            # A check dearer than a step: go for the predicted step, and overshoot by one
+            # step at worst where the rate holds, rather than check on the way.
+            return int(np.clip(np.ceil(predicted), 1, cap))
+    return int(np.clip(np.ceil(cost), 1, cap))
+
+
+def _check_cost(m, p, n):
+    """A convergence check's cost in block steps, from operation counts (deterministic).
+
+    A check is a dense symmetric eigensolve of the m x m projected matrix, about ``m^3``; a step
+    streams the basis and solves p right-hand sides, about ``0.72 n p (m + 64)``, the constants
+    fitted to timings on the benchmark machine (3.9 steps for m = 200, n = 1,343; 0.03 for
+    n = 163,842).
+    """
+    return m**3 / (0.72 * n * p * (m + 64))
 
 
 def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False, out=None):

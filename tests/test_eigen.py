@@ -385,3 +385,26 @@ def test_basis_array_is_a_writable_c_ordered_float64_array(shape):
     array[half:] = np.arange(half * shape[1], array.size, dtype=np.float64).reshape(-1, shape[1])
     # Rows are where a C-ordered array puts them: the block loop writes whole rows.
     np.testing.assert_array_equal(array.ravel(), np.arange(array.size))
+
+
+def test_check_schedule_follows_the_rate_and_the_cost_of_a_check():
+    # A rate of 0.1 a step from 1e-4 predicts 8 steps to 1e-12.
+    p, target = 8, 1e-12
+    last = (200, 1e-4 / 0.1)
+    # Checks cheap against a step (a large mesh): half the predicted steps, at most three.
+    assert eigen._check_cost(208, p, 163_842) < 0.1
+    assert eigen._steps_to_target(1e-4, last, 208, p, target, 163_842) == 3
+    assert eigen._steps_to_target(1e-11, (200, 1e-10), 208, p, target, 163_842) == 1
+    # Checks dearer than a step (a small mesh): the predicted steps, at most twice the cost.
+    cost = eigen._check_cost(208, p, 1_000)
+    assert cost > 1.0
+    predicted = np.log(target / 1e-4) / np.log(0.1)
+    expected = min(int(np.ceil(predicted)), max(3, int(np.ceil(2 * cost))))
+    assert eigen._steps_to_target(1e-4, last, 208, p, target, 1_000) == expected > 3
+    # No rate yet (first check, or a rising estimate): one step, or a check's cost in steps.
+    assert eigen._steps_to_target(1e-4, None, 208, p, target, 163_842) == 1
+    assert eigen._steps_to_target(1e-4, (200, 1e-5), 208, p, target, 1_000) == int(np.ceil(cost))
+    # Converged: the next step is checked at once.
+    assert eigen._steps_to_target(1e-13, last, 208, p, target, 1_000) == 1
+    # The cost grows with the basis and falls with the mesh.
+    assert eigen._check_cost(300, p, 1_000) > cost > eigen._check_cost(208, p, 10_000)
