@@ -52,8 +52,8 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 from .errors import SolverError
 from .operators.base import Operator
 
-#: Problems with at most this many free DOFs are solved densely (LAPACK), which is both faster
-#: and exact for every k there.
+#: Problems with at most this many free DOFs may be solved densely (LAPACK), exact for every k;
+#: see `_dense_is_faster` for when they are.
 DENSE_LIMIT = 1200
 
 #: Seed of the start vectors: the same problem gives the same eigenvectors in every process.
@@ -161,8 +161,9 @@ def eigensolve(
     solver : {"auto", "block", "arpack", "cholespy", "superlu", "dense"}
         "block": block shift-invert Lanczos; "arpack": ARPACK's shift-invert Lanczos;
         "cholespy" and "superlu": ARPACK with that factorisation; "dense": LAPACK on the full
-        matrices; "auto": dense up to `DENSE_LIMIT` free DOFs, else the block method, falling
-        back to ARPACK when the block method cannot vouch for its result.
+        matrices; "auto": dense for at most `DENSE_LIMIT` free DOFs and fewer than
+        ``10 (k + 8)``, else the block method, falling back to ARPACK when the block method
+        cannot vouch for its result.
     factorisation : {"auto", "cholespy", "superlu"}
         The factorisation of ``A - sigma B`` ("auto": cholespy when installed, else SuperLU).
     block_size : int, optional
@@ -221,7 +222,7 @@ def eigensolve(
         a = operator.stiffness[free][:, free].tocsr()
         b = operator.mass[free][:, free].tocsr()
     info: dict = {}
-    if solver == "dense" or (solver == "auto" and n <= DENSE_LIMIT):
+    if solver == "dense" or (solver == "auto" and _dense_is_faster(n, k)):
         values, vectors = scipy.linalg.eigh(a.toarray(), b.toarray(), subset_by_index=(0, k - 1))
         method, shift = "dense (LAPACK)", 0.0
         residuals = _backward_errors(a, b, values, vectors)
@@ -275,6 +276,18 @@ def eigensolve(
     full.setflags(write=False)
     residuals.setflags(write=False)
     return Spectrum(operator, values, full, residuals, method, shift, info)
+
+
+def _dense_is_faster(n: int, k: int) -> bool:
+    """Whether ``solver="auto"`` solves a problem of n free DOFs densely.
+
+    Up to `DENSE_LIMIT` DOFs, and only where the block method's basis, about ``5 (k + 8)``
+    vectors for k eigenpairs in blocks of 8, would not fit in the n/2 it may use: above that the
+    block method is the faster (LAPACK's generalised eigensolver costs about ``4e-10 n^3`` s on
+    the benchmark machine, 0.19 s at 771 vertices, where the block method took 0.08 s for
+    k = 50 and LaPy 0.08 s).
+    """
+    return n <= DENSE_LIMIT and n < 10 * (k + 8)
 
 
 def _locality_order(a, b) -> np.ndarray:

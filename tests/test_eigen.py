@@ -408,3 +408,17 @@ def test_check_schedule_follows_the_rate_and_the_cost_of_a_check():
     assert eigen._steps_to_target(1e-13, last, 208, p, target, 1_000) == 1
     # The cost grows with the basis and falls with the mesh.
     assert eigen._check_cost(300, p, 1_000) > cost > eigen._check_cost(208, p, 10_000)
+
+
+def test_auto_solves_densely_only_where_the_block_basis_would_not_fit():
+    # The block method needs about 5 (k + 8) basis vectors and may use n/2.
+    assert eigen._dense_is_faster(500, 50)
+    assert not eigen._dense_is_faster(642, 50)
+    assert not eigen._dense_is_faster(642, 10)
+    assert eigen._dense_is_faster(1000, 150)
+    assert not eigen._dense_is_faster(eigen.DENSE_LIMIT + 1, 500)
+    spec = ng.eigensolve(ng.laplacian(ng.icosphere(3), "fem_linear"), k=20)
+    assert spec.method.startswith("block shift-invert Lanczos")
+    assert ng.eigensolve(ng.laplacian(ng.icosphere(3), "fem_linear"), k=60).method.startswith(
+        "dense"
+    )
