@@ -128,9 +128,8 @@ def _print_row(kind, subdivisions, method, runs, values, errors, peer) -> None:
         share = f"{np.median(ratios):.0%}"
     else:
         share = "-"
-    runs = method_runs
-    peak = max(r["peak_mb"] for r in runs)
-    solve = max(r["peak_mb"] - r["before_mb"] for r in runs)
+    peak = max(r["peak_mb"] for r in method_runs)
+    solve = max(r["peak_mb"] - r["before_mb"] for r in method_runs)
     if method == peer:
         difference = "peer"
     elif peer in values:
@@ -138,7 +137,7 @@ def _print_row(kind, subdivisions, method, runs, values, errors, peer) -> None:
     else:
         difference = "no peer"
     print(
-        f"{kind:<12} {runs[0]['n_vertices']:>9,} {runs[0]['n_dofs']:>8,} "
+        f"{kind:<12} {method_runs[0]['n_vertices']:>9,} {method_runs[0]['n_dofs']:>8,} "
         f"{method:<18} {np.median(seconds):>9.2f} {min(seconds):>7.2f} "
         f"{peak:>8.0f} {solve:>8.0f} {share:>6}  {difference}",
         flush=True,

@@ -56,6 +56,10 @@ from .operators.base import Operator
 #: see `_dense_is_faster` for when they are.
 DENSE_LIMIT = 1200
 
+#: Smallest default block size of the block method (a mesh of c components gets ``c + 4`` when
+#: that is larger: lambda = 0 then has multiplicity c).
+BLOCK_SIZE = 8
+
 #: Seed of the start vectors: the same problem gives the same eigenvectors in every process.
 START_SEED = 20090301
 
@@ -282,12 +286,12 @@ def _dense_is_faster(n: int, k: int) -> bool:
     """Whether ``solver="auto"`` solves a problem of n free DOFs densely.
 
     Up to `DENSE_LIMIT` DOFs, and only where the block method's basis, about ``5 (k + 8)``
-    vectors for k eigenpairs in blocks of 8, would not fit in the n/2 it may use: above that the
-    block method is the faster (LAPACK's generalised eigensolver costs about ``4e-10 n^3`` s on
-    the benchmark machine, 0.19 s at 771 vertices, where the block method took 0.08 s for
-    k = 50 and LaPy 0.08 s).
+    vectors for k eigenpairs in blocks of `BLOCK_SIZE` = 8, would not fit in the n/2 it may
+    use: above that the block method is the faster (LAPACK's generalised eigensolver costs
+    about ``4e-10 n^3`` s on the benchmark machine, 0.19 s at 771 vertices, where the block
+    method took 0.08 s for k = 50 and LaPy 0.08 s).
     """
-    return n <= DENSE_LIMIT and n < 10 * (k + 8)
+    return n <= DENSE_LIMIT and n < 10 * (k + BLOCK_SIZE)
 
 
 def _locality_order(a, b) -> np.ndarray:
@@ -318,7 +322,7 @@ def _iterative(
     info: dict = {}
     if solver in ("auto", "block"):
         if block_size is None:
-            block_size = max(8, operator.mesh.n_components + 4)
+            block_size = max(BLOCK_SIZE, operator.mesh.n_components + 4)
         try:
             values, vectors, residuals, info = _block_lanczos(
                 a,
