@@ -504,10 +504,7 @@ def _block_lanczos(
         projected[size - p : size, :size] = coefficients.T
         if size < next_check:
             continue
-        theta, ritz = scipy.linalg.eigh(
-            projected[:size, :size], subset_by_index=(size - want, size - 1)
-        )
-        theta, ritz = theta[::-1], ritz[:, ::-1]
+        theta, ritz = _largest_eigenpairs(projected[:size, :size], want)
         if theta[-1] <= 0:
             raise _Indefinite(
                 f"block method: a Ritz value of T is {theta[-1]:.3g} <= 0, so A - sigma B is "
@@ -585,6 +582,23 @@ def _block_lanczos(
     else:
         kept = vectors[rows[:, None], columns[:k]]
     return values[:k], kept, errors[:k], info
+
+
+def _largest_eigenpairs(matrix, count):
+    """The `count` largest eigenvalues of a symmetric matrix, descending, and their eigenvectors.
+
+    LAPACK's divide and conquer (``dsyevd``, through `numpy.linalg.eigh`) computes all of them
+    faster than the relatively robust representations (``dsyevr``) compute the wanted ones
+    until the matrix is about five times as large as the count: on the benchmark machine, 3.6
+    against 6.2 ms for 58 of 200, 7.2 against 8.8 ms for 58 of 256, 11.1 against 11.7 for 58 of
+    320, 22 against 17 ms for 58 of 400 (one BLAS thread).
+    """
+    size = matrix.shape[0]
+    if size < 5 * count:
+        values, vectors = np.linalg.eigh(matrix)
+        return values[::-1][:count], vectors[:, ::-1][:, :count]
+    values, vectors = scipy.linalg.eigh(matrix, subset_by_index=(size - count, size - 1))
+    return values[::-1], vectors[:, ::-1]
 
 
 #: ``madvise(2)``'s MADV_POPULATE_WRITE (Linux 5.14), which Python's `mmap` does not name.
