@@ -422,3 +422,21 @@ def test_auto_solves_densely_only_where_the_block_basis_would_not_fit():
     assert ng.eigensolve(ng.laplacian(ng.icosphere(3), "fem_linear"), k=60).method.startswith(
         "dense"
     )
+
+
+@pytest.mark.parametrize(("size", "count"), [(40, 8), (40, 7), (200, 58), (300, 58), (60, 60)])
+def test_largest_eigenpairs_by_either_driver(size, count):
+    # Below five times the count all eigenpairs are computed and sliced (dsyevd), above only the
+    # wanted ones (dsyevr): both must give the `count` largest, descending, as eigenpairs.
+    rng = np.random.default_rng(size + count)
+    matrix = rng.standard_normal((size, size))
+    matrix = matrix + matrix.T
+    values, vectors = eigen._largest_eigenpairs(matrix, count)
+    expected = np.linalg.eigvalsh(matrix)[::-1][:count]
+    scale = np.abs(expected).max()
+    assert values.shape == (count,) and vectors.shape == (size, count)
+    np.testing.assert_allclose(values, expected, rtol=0, atol=1e-12 * scale * size)
+    assert np.all(np.diff(values) <= 0)
+    residual = matrix @ vectors - vectors * values
+    assert np.abs(residual).max() < 1e-12 * scale * size
+    np.testing.assert_allclose(vectors.T @ vectors, np.eye(count), rtol=0, atol=1e-12 * size)
