@@ -473,7 +473,7 @@ def _block_lanczos(
     # After a full reorthogonalisation the next block's loss is at the level of the solves'
     # rounding (below ORTHOGONALITY in every run seen, while the block after it exceeds it): its
     # measure is deferred to the next step, which reads the basis once for both blocks.
-    measure, pending, late_loss = True, False, 0.0
+    measure, pending, late_loss, late_total = True, False, 0.0, 0.0
     deferring = defer
     next_check, last_check = want + p, None
     estimate = np.full(want, np.inf)
@@ -493,10 +493,13 @@ def _block_lanczos(
         n_reorthogonalised += reorthogonalised
         n_unmeasured += not measure
         if pending:
-            late_loss = max(late_loss, loss)
-        # A deferred block that turned out above 10 ORTHOGONALITY (the accepted backward error
-        # follows the basis's loss of orthogonality) ends the deferral for the rest of the run.
-        deferring = deferring and late_loss <= 10 * ORTHOGONALITY
+            late_loss, late_total = max(late_loss, loss), late_total + loss
+        # The accepted backward error, 10 ORTHOGONALITY, follows the basis's loss of
+        # orthogonality, and the losses of the deferred blocks add up (at 10,242 vertices, k = 50,
+        # fifteen of 1.4e-12 to 7.4e-12 left backward errors of 3.4e-11, and the whole solve was
+        # repeated without deferring): the deferral ends for the rest of the run where one more
+        # block with the last one's loss would take their sum past that budget.
+        deferring = deferring and late_total + loss <= 10 * ORTHOGONALITY
         pending = not measure
         measure = not (reorthogonalised and deferring)
         recent_b = (recent_b[-1], b_block)
@@ -527,6 +530,7 @@ def _block_lanczos(
         "reorthogonalised_steps": n_reorthogonalised,
         "deferred_measures": n_unmeasured,
         "largest_deferred_loss": late_loss,
+        "total_deferred_loss": late_total,
     }
     if estimate[:k].max() > target:
         raise _NotAccepted(

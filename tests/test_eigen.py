@@ -192,11 +192,26 @@ def test_no_eigenvalue_below_the_last_is_missed(sphere4, spectra, solver):
 
 def test_deferred_measures_are_verified_in_the_next_read(sphere4, spectra):
     # The block after a reorthogonalised one is measured a step late; every such measure is
-    # recorded, and the run goes on deferring only while they stay within 10 ORTHOGONALITY.
+    # recorded, and the run goes on deferring only while one more loss like the last keeps
+    # their sum within 10 ORTHOGONALITY (so the last one can overshoot by its own size).
     info = spectra["block"].info
     assert info["deferred_measures"] >= 1
     assert info["reorthogonalised_steps"] >= info["deferred_measures"]
-    assert 0.0 < info["largest_deferred_loss"] < 1e-9
+    assert 0.0 < info["largest_deferred_loss"] <= info["total_deferred_loss"]
+    assert info["total_deferred_loss"] <= 10 * eigen.ORTHOGONALITY + info["largest_deferred_loss"]
+
+
+def test_deferred_losses_within_budget_need_no_second_solve():
+    # icosphere(5), k = 50: fifteen deferred blocks of 1.4e-12 to 7.4e-12 each (each below
+    # 10 ORTHOGONALITY) left backward errors of 3.4e-11, and the solve was repeated without
+    # deferring (544 solves). Budgeting their sum keeps one solve.
+    spec = ng.eigensolve(ng.laplacian(ng.icosphere(5), "fem_linear"), 50, solver="block")
+    assert "first_attempt" not in spec.info
+    assert spec.info["n_solves"] == spec.info["basis_size"]
+    assert spec.info["deferred_measures"] >= 1
+    limit = 10 * eigen.ORTHOGONALITY + spec.info["largest_deferred_loss"]
+    assert spec.info["total_deferred_loss"] <= limit
+    assert spec.residuals.max() <= 10 * eigen.BACKWARD_ERROR
 
 
 def test_deferral_ends_when_a_deferred_block_lost_orthogonality(sphere4, spectra, monkeypatch):
