@@ -104,8 +104,9 @@ class Spectrum:
         factorisation), ``basis_size``, ``block_size``, ``reorthogonalised_steps`` (block steps
         whose full reorthogonalisation was applied) and ``first_block_size`` when a cluster made
         it enlarge the block, ``deferred_measures`` (blocks whose loss of orthogonality was
-        measured a step late) and ``largest_deferred_loss``, ``first_attempt`` when a run with
-        deferred measures missed the accuracy and was repeated without them; for ARPACK
+        measured a step late), ``largest_deferred_loss`` and ``total_deferred_loss`` (their
+        largest and summed losses), ``first_attempt`` when a run with deferred measures missed
+        the accuracy and was repeated without them; for ARPACK
         ``basis_size`` and, after a failed block attempt, ``fallback`` (why).
     """
 
