@@ -610,8 +610,20 @@ def _largest_eigenpairs(matrix, count):
 _MADV_POPULATE_WRITE = 23
 
 
+#: glibc's largest dynamic mmap threshold on 64-bit systems (``DEFAULT_MMAP_THRESHOLD_MAX``):
+#: below it, a freed array's memory stays in the heap and serves the next one of its size.
+SMALL_BASIS_BYTES = 32 * 2**20
+
+
 def _unhinted_array(rows: int, columns: int):
     """An uninitialised float64 array in ordinary 4 KiB pages, and a function pre-faulting rows.
+
+    Bases under `SMALL_BASIS_BYTES` are plain `np.empty` arrays (and pre-faulting does
+    nothing): transparent huge pages are not at stake for them in the way they are for the
+    large ones below, glibc serves repeated solves from memory it already holds, and the mapping
+    and its page faults cost more than the solve's other set-up. On the benchmark machine of
+    2026-12-17, writing a 2.8 MB basis (120 rows of 2,930) took 0.14 ms as `np.empty` against
+    2.15 ms mapped and pre-faulted, 28.7 MB (256 rows of 14,000) 3.1 against 22.9 ms.
 
     NumPy advises the kernel to back large arrays with huge pages; with transparent huge pages
     in ``madvise`` mode and ``defrag=madvise`` (the usual Linux default) every first touch of
@@ -626,7 +638,8 @@ def _unhinted_array(rows: int, columns: int):
     It does nothing where the advice is unknown (other systems, Linux before 5.14).
     """
     advice = getattr(mmap, "MADV_NOHUGEPAGE", None)
-    if advice is None or not hasattr(mmap, "MAP_ANONYMOUS"):
+    small = rows * columns * 8 < SMALL_BASIS_BYTES
+    if small or advice is None or not hasattr(mmap, "MAP_ANONYMOUS"):
         return np.empty((rows, columns)), lambda start, stop: None
     memory = mmap.mmap(-1, max(rows * columns, 1) * 8, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
     memory.madvise(advice)

@@ -386,9 +386,11 @@ def test_default_shift_that_fails_to_factorise_is_replaced():
     assert np.allclose(spectrum.eigenvalues, dense.eigenvalues, rtol=0, atol=1e-9)
 
 
-@pytest.mark.parametrize("shape", [(0, 5), (3, 5), (1, 1), (7, 1531)])
+@pytest.mark.parametrize("shape", [(0, 5), (3, 5), (1, 1), (7, 1531), (600, 7000)])
 def test_basis_array_is_a_writable_c_ordered_float64_array(shape):
-    """The block method's basis (4 KiB pages on Linux) behaves as `np.empty` would."""
+    """The block method's basis (4 KiB pages on Linux above SMALL_BASIS_BYTES, as the last
+    shape is) behaves as `np.empty` would."""
+    assert (shape[0] * shape[1] * 8 >= eigen.SMALL_BASIS_BYTES) == (shape == (600, 7000))
     array, prefault = eigen._unhinted_array(*shape)
     assert array.shape == shape and array.dtype == np.float64
     assert array.flags.c_contiguous and array.flags.writeable
