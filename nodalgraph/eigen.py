@@ -593,8 +593,9 @@ def _largest_eigenpairs(matrix, count):
     """The `count` largest eigenvalues of a symmetric matrix, descending, and their eigenvectors.
 
     LAPACK's divide and conquer (``dsyevd``, through `numpy.linalg.eigh`) computes all of them
-    faster than the relatively robust representations (``dsyevr``) compute the wanted ones
-    until the matrix is about five times as large as the count: on the benchmark machine, 3.6
+    faster than ``dsyevr`` computes the wanted ones (for a subset it runs bisection and inverse
+    iteration, not its MRRR kernel) until the matrix is about five times as large as the
+    count: on the benchmark machine, 3.6
     against 6.2 ms for 58 of 200, 7.2 against 8.8 ms for 58 of 256, 11.1 against 11.7 for 58 of
     320, 22 against 17 ms for 58 of 400 (one BLAS thread).
     """

@@ -197,7 +197,8 @@ def test_deferred_measures_are_verified_in_the_next_read(sphere4, spectra):
     info = spectra["block"].info
     assert info["deferred_measures"] >= 1
     assert info["reorthogonalised_steps"] >= info["deferred_measures"]
-    assert 0.0 < info["largest_deferred_loss"] <= info["total_deferred_loss"]
+    assert 0.0 < info["largest_deferred_loss"] < 1e-9
+    assert info["largest_deferred_loss"] <= info["total_deferred_loss"]
     assert info["total_deferred_loss"] <= 10 * eigen.ORTHOGONALITY + info["largest_deferred_loss"]
 
 
