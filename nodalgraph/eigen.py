@@ -549,6 +549,10 @@ def _block_lanczos(
     vectors = np.ascontiguousarray(transposed.T)
     del transposed
     values, vectors, errors, columns = _ritz_pairs(a, b, vectors, (norm_a, norm_b))
+    squared_norms = np.einsum("ij,ij->j", vectors, vectors)[columns]
+    bounds = errors * (norm_a + np.abs(values) * norm_b) * squared_norms
+    order = _best_copies_first(values, errors, bounds, k)
+    values, errors, columns, bounds = values[order], errors[order], columns[order], bounds[order]
     if errors[:k].max() > 10 * target and n_unmeasured:
         # The deferred measures are the one liberty taken with the basis: without them.
         result = _block_lanczos(
@@ -564,8 +568,6 @@ def _block_lanczos(
         )
     # The guard vectors past the first one that has not converged say nothing.
     settled = k + int(np.argmin(np.append(errors[k:] <= 10 * target, False)))
-    squared_norms = np.einsum("ij,ij->j", vectors, vectors)[columns]
-    bounds = errors * (norm_a + np.abs(values) * norm_b) * squared_norms
     cluster = _largest_cluster(values[:settled], bounds[:settled])
     if cluster >= p:
         if 2 * cluster > n // 4:
@@ -815,6 +817,42 @@ def _orthonormalise_within(block, b_block, basis, b, rng, scale, out=None):
         if last:
             break
     return block, b_block, coupling
+
+
+def _best_copies_first(values, errors, bounds, k):
+    """An order of the Ritz pairs that puts the best converged copies of the k-th eigenvalue first.
+
+    Where the k-th and the (k+1)-th computed eigenvalues are not certified distinct (their
+    distance is within the sum of their error `bounds`, as in `_largest_cluster`), k cuts one
+    multiple eigenvalue, or a cluster that the computation cannot resolve, and which of its
+    copies count among the k lowest is not defined by the values: their Rayleigh quotients
+    differ by rounding, and sorting them picks copies at random. The convergence checks vouch
+    for the k largest Ritz values of the shift-inverted operator, which are the copies nearest
+    convergence, while the others of the cluster may lag by a factor of 30 (icosphere(5),
+    k = 50 cuts the 15 copies of l = 7: backward errors 8.5e-13 against 2.9e-11 for the
+    next copy). So the run of mutually unresolved values around the cut is ordered by backward
+    error, the slots below the cut take the best of them, and each side of the cut is then
+    ascending. Elsewhere the order stays ascending.
+
+    Returns the permutation of the positions of `values` (ascending) and its companions.
+    """
+    order = np.arange(values.size)
+    if k >= values.size:
+        return order
+    close = np.diff(values) <= bounds[:-1] + bounds[1:]
+    if not close[k - 1]:
+        return order
+    low = k - 1
+    while low > 0 and close[low - 1]:
+        low -= 1
+    high = k
+    while high < close.size and close[high]:
+        high += 1
+    run = np.arange(low, high + 1)
+    best = run[np.argsort(errors[run], kind="stable")]
+    below, above = np.sort(best[: k - low]), np.sort(best[k - low :])
+    order[low : high + 1] = np.concatenate([below, above])
+    return order
 
 
 def _largest_cluster(values, bounds):

@@ -205,8 +205,12 @@ def test_deferred_measures_are_verified_in_the_next_read(sphere4, spectra):
 def test_deferred_losses_within_budget_need_no_second_solve():
     # icosphere(5), k = 50: fifteen deferred blocks of 1.4e-12 to 7.4e-12 each (each below
     # 10 ORTHOGONALITY) left backward errors of 3.4e-11, and the solve was repeated without
-    # deferring (544 solves). Budgeting their sum keeps one solve.
+    # deferring (544 solves). Budgeting their sum keeps one solve. k = 50 also cuts the fifteen
+    # copies of l = 7 (49 to 63): the copy the Rayleigh quotients put 50th (they differ by
+    # rounding) lagged at 1.8e-11 on one machine, and the block method gave up for ARPACK; the
+    # best converged copies fill the cut (`_best_copies_first`).
     spec = ng.eigensolve(ng.laplacian(ng.icosphere(5), "fem_linear"), 50, solver="block")
+    np.testing.assert_allclose(spec.eigenvalues[48:], [42, 56], rtol=0.01)
     assert "first_attempt" not in spec.info
     assert spec.info["n_solves"] == spec.info["basis_size"]
     assert spec.info["deferred_measures"] >= 1
@@ -458,3 +462,21 @@ def test_largest_eigenpairs_by_either_driver(size, count):
     residual = matrix @ vectors - vectors * values
     assert np.abs(residual).max() < 1e-12 * scale * size
     np.testing.assert_allclose(vectors.T @ vectors, np.eye(count), rtol=0, atol=1e-12 * size)
+
+
+def test_best_copies_first_fills_the_cut_cluster_with_its_best_converged_copies():
+    # k = 4 cuts the unresolved run at positions 2..5 (values within their bounds of each
+    # other): the two slots below the cut take its two smallest errors, each side ascending;
+    # the resolved values outside the run keep their places.
+    values = np.array([1.0, 2.0, 5.0, 5.0 + 1e-14, 5.0 + 2e-14, 5.0 + 3e-14, 7.0])
+    errors = np.array([1e-14, 1e-14, 3e-11, 2e-13, 4e-11, 1e-13, 1e-14])
+    bounds = np.full(values.size, 1e-12)
+    order = eigen._best_copies_first(values, errors, bounds, 4)
+    np.testing.assert_array_equal(order, [0, 1, 3, 5, 2, 4, 6])
+    # A cut between resolved values, or past the last value, leaves the order alone.
+    np.testing.assert_array_equal(eigen._best_copies_first(values, errors, bounds, 2), np.arange(7))
+    np.testing.assert_array_equal(eigen._best_copies_first(values, errors, bounds, 7), np.arange(7))
+    # A run reaching the first and the last position.
+    flat = np.full(4, 3.0)
+    order = eigen._best_copies_first(flat, np.array([4e-12, 3e-12, 2e-12, 1e-12]), bounds[:4], 1)
+    np.testing.assert_array_equal(order, [3, 0, 1, 2])
