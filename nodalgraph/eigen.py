@@ -63,6 +63,13 @@ BLOCK_SIZE = 8
 #: Seed of the start vectors: the same problem gives the same eigenvectors in every process.
 START_SEED = 20090301
 
+#: Fewest block steps the block method takes by default before it gives up for ARPACK. The
+#: steps to convergence follow the gaps around the k-th eigenvalue, not k: for k = 3 on the
+#: 3,596-vertex "3holes" model the block method needed 12 steps, where ``8 (k + p) / p`` allows
+#: 11, and the fallback to ARPACK cost a third more time. The basis's memory is only touched
+#: as it grows, so the allowance costs nothing where fewer steps converge.
+MIN_BLOCK_STEPS = 32
+
 #: Largest normwise backward error of an accepted eigenpair when ``tol=0``. A backward error
 #: ``eta`` bounds the relative eigenvalue error by about ``eta * kappa`` to first order and by its
 #: square over the relative gap for a converged cluster (Parlett 1998, Theorems 11.5.1 and 11.7.1);
@@ -177,7 +184,8 @@ def eigensolve(
         repeated when a cluster of the computed eigenvalues is as large as the block.
     maxiter : int, optional
         Most block steps of the block method (default: until the basis holds about
-        ``8 (k + block_size)`` vectors), or most ARPACK restarts (default ``max(1000, 10 n)``).
+        ``8 (k + block_size)`` vectors, and at least `MIN_BLOCK_STEPS` steps), or most ARPACK
+        restarts (default ``max(1000, 10 n)``).
 
     Returns
     -------
@@ -454,7 +462,7 @@ def _block_lanczos(
     n = a.shape[0]
     p = min(block_size, n // 4)
     want = min(k + p, n // 2)
-    steps = max_steps if max_steps is not None else max(8 * (k + p) // p, 8)
+    steps = max_steps if max_steps is not None else max(8 * (k + p) // p, MIN_BLOCK_STEPS)
     capacity = min(n // 2, (steps + 1) * p)
     if want < k + 1 or want + 2 * p > capacity:
         raise _NotAccepted(

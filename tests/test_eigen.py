@@ -17,6 +17,7 @@ import warnings
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from conftest import shared_path
 
 import nodalgraph as ng
 from nodalgraph import eigen
@@ -480,3 +481,12 @@ def test_best_copies_first_fills_the_cut_cluster_with_its_best_converged_copies(
     flat = np.full(4, 3.0)
     order = eigen._best_copies_first(flat, np.array([4e-12, 3e-12, 2e-12, 1e-12]), bounds[:4], 1)
     np.testing.assert_array_equal(order, [3, 0, 1, 2])
+
+
+def test_small_k_gets_enough_block_steps():
+    # k = 3 on "3holes" converges in 12 block steps, one more than 8 (k + p) / p allows: the
+    # default allows MIN_BLOCK_STEPS, and the block method (not ARPACK) answers.
+    mesh = ng.load_mesh(shared_path("models", "closed", "3holes.off"))
+    spec = ng.eigensolve(ng.laplacian(mesh, "fem_linear"), 3, solver="block")
+    assert 8 * (3 + 8) // 8 < spec.info["basis_size"] // 8 <= eigen.MIN_BLOCK_STEPS + 1
+    assert spec.residuals.max() <= 10 * eigen.BACKWARD_ERROR
