@@ -175,7 +175,8 @@ def eigensolve(
         "cholespy" and "superlu": ARPACK with that factorisation; "dense": LAPACK on the full
         matrices; "auto": dense for at most `DENSE_LIMIT` free DOFs and fewer than
         ``10 (k + 8)``, else the block method, falling back to ARPACK when the block method
-        cannot vouch for its result.
+        cannot vouch for its result; ARPACK for operators not known to be semi-definite
+        (``levy``), whose spectra the block method converges on slowly.
     factorisation : {"auto", "cholespy", "superlu"}
         The factorisation of ``A - sigma B`` ("auto": cholespy when installed, else SuperLU).
     block_size : int, optional
@@ -329,7 +330,13 @@ def _iterative(
     shifted = (a - shift * b).tocsr()
     solve, name = _factorise(shifted, factorisation, shift)
     info: dict = {}
-    if solver in ("auto", "block"):
+    # An operator not known to be semi-definite (Levy's symmetrised D^-1 A) has its lowest
+    # eigenvalues far below zero and spread apart: the shift-inverted spectrum converges slowly
+    # there, and the block method's basis, which it does not restart, outgrows its allowance
+    # (45 to 195 block steps on "spot" and "kitten", k = 10 to 50, where 32 to 58 are allowed),
+    # while ARPACK restarts with a basis of about 2k vectors: 0.08 against 0.17 s (spot, k = 10),
+    # 2.3 against 5.3 s (kitten, k = 50). "auto" goes to ARPACK for them.
+    if solver == "block" or (solver == "auto" and operator.semidefinite):
         if block_size is None:
             block_size = max(BLOCK_SIZE, operator.mesh.n_components + 4)
         try:

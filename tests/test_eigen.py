@@ -376,6 +376,13 @@ def test_indefinite_operator_gets_a_shift_below_its_spectrum(levy4, factorisatio
     assert spectrum.sigma < spectrum.eigenvalues[0]
     # Both accurate to backward errors ~1e-15 against eigenvalue gaps ~1: agreement to 1e-9.
     assert np.allclose(spectrum.eigenvalues, dense.eigenvalues, rtol=0, atol=1e-9)
+    # "auto" takes ARPACK for an operator not known to be semi-definite; the block method,
+    # asked for, finds the same eigenpairs from the same shift.
+    assert spectrum.method.startswith("shift-invert Lanczos (ARPACK")
+    assert "fallback" not in spectrum.info
+    block = ng.eigensolve(operator, 12, solver="block", factorisation=factorisation)
+    assert block.method.startswith("block") and block.sigma == spectrum.sigma
+    assert np.allclose(block.eigenvalues, dense.eigenvalues, rtol=0, atol=1e-9)
 
 
 def test_default_shift_that_fails_to_factorise_is_replaced():
