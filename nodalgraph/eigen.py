@@ -25,7 +25,10 @@ else (and for ARPACK) a Rayleigh-Ritz step on ``(A, B)`` makes them B-orthonorma
 error. The block method returns a result only when every normwise backward error is at most
 ``10 tol`` and no cluster of eigenvalues (neighbours closer than their certified error bounds)
 is as large as the block; otherwise it repeats with a block twice the cluster, and
-``solver="auto"`` falls back to ARPACK when it cannot vouch for a result.
+``solver="auto"`` falls back to ARPACK when it cannot vouch for a result (and starts with ARPACK
+for operators not known to be semi-definite, Levy's, whose spectra the block method converges
+on slowly). Where k cuts a multiple eigenvalue, the best converged of its copies are returned
+(`_best_copies_first`).
 
 Why a block method: at 163,842 vertices and k = 50, ARPACK spends about two thirds of its time
 in its own bookkeeping (one vector at a time against a basis of 2k + 1, a memory-bound
