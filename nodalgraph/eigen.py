@@ -615,9 +615,8 @@ def _largest_eigenpairs(matrix, count):
     LAPACK's divide and conquer (``dsyevd``, through `numpy.linalg.eigh`) computes all of them
     faster than ``dsyevr`` computes the wanted ones (for a subset it runs bisection and inverse
     iteration, not its MRRR kernel) until the matrix is about five times as large as the
-    count: on the benchmark machine, 3.6
-    against 6.2 ms for 58 of 200, 7.2 against 8.8 ms for 58 of 256, 11.1 against 11.7 for 58 of
-    320, 22 against 17 ms for 58 of 400 (one BLAS thread).
+    count: on the benchmark machine, 3.6 against 6.2 ms for 58 of 200, 7.2 against 8.8 ms for
+    58 of 256, 11.1 against 11.7 for 58 of 320, 22 against 17 ms for 58 of 400 (one BLAS thread).
     """
     size = matrix.shape[0]
     if size < 5 * count:
@@ -837,11 +836,20 @@ def _orthonormalise_within(block, b_block, basis, b, rng, scale, out=None):
     return block, b_block, coupling
 
 
+def _unresolved(values, bounds):
+    """``close[i]``: values i and i + 1 lie within the sum of their error bounds of each other.
+
+    Neighbours that close may be copies of one eigenvalue (`_largest_cluster`,
+    `_best_copies_first`).
+    """
+    return np.diff(values) <= bounds[:-1] + bounds[1:]
+
+
 def _best_copies_first(values, errors, bounds, k):
     """An order of the Ritz pairs that puts the best converged copies of the k-th eigenvalue first.
 
     Where the k-th and the (k+1)-th computed eigenvalues are not certified distinct (their
-    distance is within the sum of their error `bounds`, as in `_largest_cluster`), k cuts one
+    distance is within the sum of their error `bounds`, `_unresolved`), k cuts one
     multiple eigenvalue, or a cluster that the computation cannot resolve, and which of its
     copies count among the k lowest is not defined by the values: their Rayleigh quotients
     differ by rounding, and sorting them picks copies at random. The convergence checks vouch
@@ -857,7 +865,7 @@ def _best_copies_first(values, errors, bounds, k):
     order = np.arange(values.size)
     if k >= values.size:
         return order
-    close = np.diff(values) <= bounds[:-1] + bounds[1:]
+    close = _unresolved(values, bounds)
     if not close[k - 1]:
         return order
     low = k - 1
@@ -882,7 +890,7 @@ def _largest_cluster(values, bounds):
     be one multiple eigenvalue, of which a block Krylov method finds at most a block's worth of
     copies in exact arithmetic.
     """
-    close = np.diff(values) <= bounds[:-1] + bounds[1:]
+    close = _unresolved(values, bounds)
     sizes = np.diff(np.flatnonzero(np.concatenate([[True], ~close, [True]])))
     return int(sizes.max())
 
