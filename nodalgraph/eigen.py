@@ -526,7 +526,8 @@ def _block_lanczos(
         projected[size - p : size, :size] = coefficients.T
         if size < next_check:
             continue
-        theta, ritz = _largest_eigenpairs(projected[:size, :size], want)
+        pairs = _projected_eigenpairs(projected[:size, :size], want)
+        theta = pairs.values
         if theta[-1] <= 0:
             raise _Indefinite(
                 f"block method: a Ritz value of T is {theta[-1]:.3g} <= 0, so A - sigma B is "
@@ -535,7 +536,7 @@ def _block_lanczos(
         values = shift + 1.0 / theta
         image_shifted = shifted @ block
         gram = image_shifted.T @ image_shifted
-        weights = coupling @ ritz[size - p : size]
+        weights = coupling @ pairs.last_rows(p)
         residual = np.sqrt(np.maximum(np.sum(weights * (gram @ weights), axis=0), 0.0)) / theta
         # |x|_2 >= 1/sqrt(|B|_1) for a B-unit x, so this bounds the backward error from above.
         estimate = residual * np.sqrt(norm_b) / (norm_a + np.abs(values) * norm_b)
@@ -560,7 +561,7 @@ def _block_lanczos(
     # (want, m) @ (m, n) reads the basis rows in order; with the transposed copy into the
     # C-ordered array that the sparse products want, 0.37 against 0.56 s for (n, m) @ (m, want)
     # at 163,842 vertices (288 rows, 58 columns).
-    transposed = ritz.T @ basis[:size]
+    transposed = pairs.vectors().T @ basis[:size]
     # The largest array by far: let the final steps reuse its memory (the last block is a view
     # of it, and the pre-faulting function holds its mapping).
     del basis, prefault, block
@@ -609,21 +610,87 @@ def _block_lanczos(
     return values[:k], kept, errors[:k], info
 
 
-def _largest_eigenpairs(matrix, count):
+@dataclass(frozen=True)
+class _ProjectedEigenpairs:
+    """The largest eigenpairs of the projected matrix ``H``, with the vectors kept implicit.
+
+    ``H = Q S Q^T`` with ``S`` tridiagonal and ``Q`` a product of Householder reflectors (LAPACK's
+    ``dsytrd``, lower form: ``Q = diag(1, Q')`` with ``Q'`` the Q of a QR factorisation stored in
+    `reflectors` and `tau`); ``S z = theta z`` (`tridiagonal`, the columns for `values`). The
+    eigenvectors of ``H`` are ``Q z``: a convergence check needs only their last p rows,
+    ``(Q^T E)^T z`` for the last p columns ``E`` of the identity, and only the final check needs
+    the vectors themselves. `reflectors` is None when ``tridiagonal`` holds the eigenvectors of
+    ``H`` already (the fallback of `_projected_eigenpairs`).
+    """
+
+    values: np.ndarray
+    tridiagonal: np.ndarray
+    reflectors: np.ndarray | None
+    tau: np.ndarray | None
+
+    def last_rows(self, p: int) -> np.ndarray:
+        """The last p (< m) rows of the eigenvectors, (p, count)."""
+        z = self.tridiagonal
+        if self.reflectors is None:
+            return z[-p:]
+        unit = np.zeros((z.shape[0] - 1, p), order="F")
+        unit[-p:] = np.eye(p)
+        return _apply_reflectors(self.reflectors, self.tau, unit, "T").T @ z[1:]
+
+    def vectors(self) -> np.ndarray:
+        """The eigenvectors ``Q z``, (m, count)."""
+        z = self.tridiagonal
+        if self.reflectors is None:
+            return z
+        vectors = np.empty(z.shape, order="F")
+        vectors[0] = z[0]
+        vectors[1:] = _apply_reflectors(self.reflectors, self.tau, z[1:], "N")
+        return vectors
+
+
+def _apply_reflectors(reflectors, tau, matrix, trans):
+    """``Q' matrix`` (trans "N") or ``Q'^T matrix`` ("T"), LAPACK's ``dormqr``."""
+    count = matrix.shape[1]
+    result, _, info = scipy.linalg.lapack.dormqr(
+        "L", trans, reflectors, tau, matrix, lwork=max(1, 64 * count)
+    )
+    if info != 0:
+        raise SolverError(f"eigensolve: LAPACK dormqr failed (info={info})")
+    return result
+
+
+def _projected_eigenpairs(matrix, count):
     """The `count` largest eigenvalues of a symmetric matrix, descending, and their eigenvectors.
 
-    LAPACK's divide and conquer (``dsyevd``, through `numpy.linalg.eigh`) computes all of them
-    faster than ``dsyevr`` computes the wanted ones (for a subset it runs bisection and inverse
-    iteration, not its MRRR kernel) until the matrix is about five times as large as the
-    count: on the benchmark machine, 3.6 against 6.2 ms for 58 of 200, 7.2 against 8.8 ms for
-    58 of 256, 11.1 against 11.7 for 58 of 320, 22 against 17 ms for 58 of 400 (one BLAS thread).
+    The steps of LAPACK's ``dsyevd`` (what `numpy.linalg.eigh` calls), with the last one cut
+    short: the reduction to tridiagonal form (``dsytrd``, blocked with its optimal workspace),
+    every eigenpair of the tridiagonal matrix by divide and conquer (``dstevd``, Cuppen 1981;
+    Gu and Eisenstat 1995), and the back transformation (``dormqr``) of only the wanted vectors,
+    and only of the rows asked for (`_ProjectedEigenpairs`), where ``dsyevd`` transforms all of
+    them. On the benchmark machine of 2026-12-17 (one BLAS thread), for the 58 largest of m:
+    the values and last 8 rows in 4.3 ms (m = 264) and 10.5 ms (m = 400), the vectors in 4.8 and
+    11.8 ms, against 5.1 and 14.7 ms for `numpy.linalg.eigh`. (MRRR, ``dstemr``, took 3.8 ms for
+    the tridiagonal step alone at m = 264, bisection with inverse iteration longer.) Where a
+    LAPACK call reports a failure, `numpy.linalg.eigh` answers.
     """
-    size = matrix.shape[0]
-    if size < 5 * count:
-        values, vectors = np.linalg.eigh(matrix)
-        return values[::-1][:count], vectors[:, ::-1][:, :count]
-    values, vectors = scipy.linalg.eigh(matrix, subset_by_index=(size - count, size - 1))
-    return values[::-1], vectors[:, ::-1]
+    m = matrix.shape[0]
+    lapack = scipy.linalg.lapack
+    if m >= 3:
+        work = int(lapack.dsytrd_lwork(m, lower=1)[0])
+        reflectors, diagonal, off, tau, info = lapack.dsytrd(matrix, lower=1, lwork=work)
+        if info == 0:
+            values, z, info = lapack.dstevd(diagonal, off, overwrite_d=1, overwrite_e=1)
+        if info == 0:
+            return _ProjectedEigenpairs(
+                values[m - count :][::-1].copy(),
+                np.asfortranarray(z[:, m - count :][:, ::-1]),
+                np.asfortranarray(reflectors[1:, : m - 1]),
+                tau[: m - 1],
+            )
+    values, vectors = np.linalg.eigh(matrix)
+    return _ProjectedEigenpairs(
+        values[::-1][:count].copy(), vectors[:, ::-1][:, :count], None, None
+    )
 
 
 #: ``madvise(2)``'s MADV_POPULATE_WRITE (Linux 5.14), which Python's `mmap` does not name.

@@ -454,14 +454,32 @@ def test_auto_solves_densely_only_where_the_block_basis_would_not_fit():
     )
 
 
-@pytest.mark.parametrize(("size", "count"), [(40, 8), (40, 7), (200, 58), (300, 58), (60, 60)])
-def test_largest_eigenpairs_by_either_driver(size, count):
-    # Below five times the count all eigenpairs are computed and sliced (dsyevd), above only the
-    # wanted ones (dsyevr): both must give the `count` largest, descending, as eigenpairs.
+@pytest.mark.parametrize(
+    ("size", "count", "repeated"),
+    [
+        (40, 8, False),
+        (40, 7, True),
+        (200, 58, False),
+        (300, 58, True),
+        (60, 60, False),
+        (2, 1, False),
+    ],
+)
+def test_projected_eigenpairs_are_the_largest_with_their_last_rows(size, count, repeated):
+    # The tridiagonal route (dsytrd, dstevd, dormqr on the wanted columns only) must give the
+    # `count` largest eigenpairs, descending, orthonormal, and `last_rows` the last rows of the
+    # very vectors `vectors` returns; also for exactly repeated eigenvalues (an icosphere's
+    # projected matrix has them) and on the 2 x 2 fallback (numpy's eigh).
     rng = np.random.default_rng(size + count)
-    matrix = rng.standard_normal((size, size))
+    if repeated:
+        basis = np.linalg.qr(rng.standard_normal((size, size)))[0]
+        spectrum = np.repeat(rng.standard_normal(size // 5 + 1), 5)[:size]
+        matrix = (basis * spectrum) @ basis.T
+    else:
+        matrix = rng.standard_normal((size, size))
     matrix = matrix + matrix.T
-    values, vectors = eigen._largest_eigenpairs(matrix, count)
+    pairs = eigen._projected_eigenpairs(matrix, count)
+    values, vectors = pairs.values, pairs.vectors()
     expected = np.linalg.eigvalsh(matrix)[::-1][:count]
     scale = np.abs(expected).max()
     assert values.shape == (count,) and vectors.shape == (size, count)
@@ -470,6 +488,9 @@ def test_largest_eigenpairs_by_either_driver(size, count):
     residual = matrix @ vectors - vectors * values
     assert np.abs(residual).max() < 1e-12 * scale * size
     np.testing.assert_allclose(vectors.T @ vectors, np.eye(count), rtol=0, atol=1e-12 * size)
+    rows = min(8, size - 1)
+    np.testing.assert_allclose(pairs.last_rows(rows), vectors[-rows:], rtol=0, atol=1e-13 * size)
+    assert (pairs.reflectors is None) == (size < 3)
 
 
 def test_best_copies_first_fills_the_cut_cluster_with_its_best_converged_copies():
