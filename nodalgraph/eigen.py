@@ -44,6 +44,8 @@ the same read of the basis as the next (see `_lanczos_step`).
 from __future__ import annotations
 
 import mmap
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -561,13 +563,14 @@ def _block_lanczos(
     # (want, m) @ (m, n) reads the basis rows in order; with the transposed copy into the
     # C-ordered array that the sparse products want, 0.37 against 0.56 s for (n, m) @ (m, want)
     # at 163,842 vertices (288 rows, 58 columns).
-    transposed = pairs.vectors().T @ basis[:size]
-    # The largest array by far: let the final steps reuse its memory (the last block is a view
-    # of it, and the pre-faulting function holds its mapping).
-    del basis, prefault, block
-    vectors = np.ascontiguousarray(transposed.T)
-    del transposed
-    values, vectors, errors, columns = _ritz_pairs(a, b, vectors, (norm_a, norm_b))
+    with _small_pages():
+        transposed = pairs.vectors().T @ basis[:size]
+        # The largest array by far: let the final steps reuse its memory (the last block is a
+        # view of it, and the pre-faulting function holds its mapping).
+        del basis, prefault, block
+        vectors = np.ascontiguousarray(transposed.T)
+        del transposed
+        values, vectors, errors, columns = _ritz_pairs(a, b, vectors, (norm_a, norm_b))
     squared_norms = np.einsum("ij,ij->j", vectors, vectors)[columns]
     bounds = errors * (norm_a + np.abs(values) * norm_b) * squared_norms
     order = _best_copies_first(values, errors, bounds, k)
@@ -603,10 +606,11 @@ def _block_lanczos(
     # One gather makes the k wanted columns, in order and with their rows in the order asked
     # for, a C-ordered array of their own.
     rows = np.arange(n) if rows is None else rows
-    if np.array_equal(columns[:k], np.arange(k)):
-        kept = vectors[rows, :k]
-    else:
-        kept = vectors[rows[:, None], columns[:k]]
+    with _small_pages():
+        if np.array_equal(columns[:k], np.arange(k)):
+            kept = vectors[rows, :k]
+        else:
+            kept = vectors[rows[:, None], columns[:k]]
     return values[:k], kept, errors[:k], info
 
 
@@ -743,6 +747,46 @@ def _unhinted_array(rows: int, columns: int):
 
     array = np.frombuffer(memory, dtype=np.float64, count=rows * columns)
     return array.reshape(rows, columns), prefault
+
+
+try:  # NumPy's switch for its huge-page advice (documented under "global state")
+    from numpy._core.multiarray import _set_madvise_hugepage
+except ImportError:  # NumPy 1.x
+    try:
+        from numpy.core.multiarray import _set_madvise_hugepage
+    except ImportError:
+        _set_madvise_hugepage = None
+
+_page_advice_lock = threading.Lock()
+_page_advice = {"users": 0, "saved": True}
+
+
+@contextmanager
+def _small_pages():
+    """NumPy's huge-page advice off for the arrays made inside, in every thread.
+
+    The final steps of the block method make a few fresh (n, k) arrays, each written once and
+    read a few times; with huge-page advice their first touch may compact memory (see
+    `_unhinted_array`). On the benchmark machine, 163,842 vertices and k = 50, in a fresh
+    process: 0.41 against 0.65 s for the final steps (the sparse product with ``B`` alone
+    0.07 against 0.20 s), and 7.52 against 7.83 s for the whole solve (medians of four fresh
+    processes each, alternating). The switch is NumPy's own (``NUMPY_MADVISE_HUGEPAGE``'s),
+    process-wide: the first of concurrent callers turns the advice off, the last one restores it.
+    """
+    if _set_madvise_hugepage is None:
+        yield
+        return
+    with _page_advice_lock:
+        if _page_advice["users"] == 0:
+            _page_advice["saved"] = _set_madvise_hugepage(False)
+        _page_advice["users"] += 1
+    try:
+        yield
+    finally:
+        with _page_advice_lock:
+            _page_advice["users"] -= 1
+            if _page_advice["users"] == 0:
+                _set_madvise_hugepage(_page_advice["saved"])
 
 
 def _steps_to_target(current, last_check, size, p, target, n):

@@ -520,3 +520,27 @@ def test_small_k_gets_enough_block_steps():
     assert spec.method.startswith("block")
     assert spec.info["basis_size"] // spec.info["block_size"] <= eigen.MIN_BLOCK_STEPS + 1
     assert spec.residuals.max() <= 10 * eigen.BACKWARD_ERROR
+
+
+@pytest.mark.skipif(eigen._set_madvise_hugepage is None, reason="NumPy without the switch")
+def test_small_pages_turns_numpys_huge_page_advice_off_and_restores_it():
+    def current():
+        value = eigen._set_madvise_hugepage(True)
+        eigen._set_madvise_hugepage(value)
+        return value
+
+    initial = current()
+    for before in (True, False):
+        eigen._set_madvise_hugepage(before)
+        try:
+            with eigen._small_pages():
+                assert current() is False
+                with eigen._small_pages():  # nested (or a concurrent caller): still off
+                    assert current() is False
+                assert current() is False
+            assert current() is before
+            with pytest.raises(RuntimeError), eigen._small_pages():
+                raise RuntimeError  # restored on the way out of an exception too
+            assert current() is before
+        finally:
+            eigen._set_madvise_hugepage(initial)
