@@ -860,7 +860,10 @@ def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False, o
     np.subtract(image, block, out=block)
     coefficients[m - local.shape[0] :] = projection
     b_block = b @ block
-    norms = np.sqrt(np.einsum("ij,ij->j", block, b_block))
+    # The Gram matrix gives the norms, and serves the orthonormalisation when no
+    # reorthogonalisation changes the block (one pass over the block where two made both).
+    gram = block.T @ b_block
+    norms = np.sqrt(np.maximum(np.diag(gram), 0.0))
     reorthogonalise, loss = False, 0.0
     if measure:
         # (m, n) @ (n, p) reads the basis rows in order: 1.6 times as fast as (p, n) @ (n, m)
@@ -876,9 +879,10 @@ def _lanczos_step(image, basis, recent_b, b, rng, measure=True, pending=False, o
         block -= (correction.T @ basis).T
         coefficients += correction
         b_block = b @ block
+        gram = None
     # |image|_B^2 = |projection|^2 + |block|_B^2 by Pythagoras in the B inner product.
     scale = np.sqrt(np.max(np.sum(projection**2, axis=0) + norms**2))
-    q, b_q, coupling = _orthonormalise_within(block, b_block, basis, b, rng, scale, out)
+    q, b_q, coupling = _orthonormalise_within(block, b_block, basis, b, rng, scale, out, gram)
     return q, b_q, coefficients, coupling, reorthogonalise, loss
 
 
@@ -903,7 +907,7 @@ def _b_orthonormalise(block, basis, b, rng):
     return q, b_q, coefficients, coupling
 
 
-def _orthonormalise_within(block, b_block, basis, b, rng, scale, out=None):
+def _orthonormalise_within(block, b_block, basis, b, rng, scale, out=None, gram=None):
     """``block = Q R`` with ``Q`` B-orthonormal, from the Gram matrix's eigendecomposition.
 
     The orthogonality error of one sweep is about ``eps cond(gram)`` (Yamamoto et al. 2015,
@@ -913,12 +917,14 @@ def _orthonormalise_within(block, b_block, basis, b, rng, scale, out=None):
     numerically inside the span of `basis` (an invariant subspace); they are replaced by random
     directions orthogonal to it, with zero rows in ``R``. Returns ``Q``, ``B Q`` and ``R``;
     with `out` (p, n), ``Q^T`` is written there by the last product and ``Q`` is a view of it
-    (one pass over the block where a product and a transposed copy make two).
+    (one pass over the block where a product and a transposed copy make two). `gram` is
+    ``block^T b_block`` when the caller has it.
     """
     p = block.shape[1]
     coupling = np.eye(p)
     for sweep in range(2):
-        gram = block.T @ b_block
+        if sweep or gram is None:
+            gram = block.T @ b_block
         gram = 0.5 * (gram + gram.T)
         s, q = np.linalg.eigh(gram)
         lost = s <= (1e-10 * scale) ** 2 if sweep == 0 else np.zeros(p, dtype=bool)
