@@ -921,33 +921,34 @@ def _orthonormalise_within(block, b_block, basis, b, rng, scale, out=None, gram=
     ``block^T b_block`` when the caller has it.
     """
     p = block.shape[1]
-    coupling = np.eye(p)
+    coupling = None  # the identity
     for sweep in range(2):
         if sweep or gram is None:
             gram = block.T @ b_block
         gram = 0.5 * (gram + gram.T)
-        s, q = np.linalg.eigh(gram)
-        lost = s <= (1e-10 * scale) ** 2 if sweep == 0 else np.zeros(p, dtype=bool)
-        if lost.any():
+        s, q = np.linalg.eigh(gram)  # ascending: s[0] is the smallest
+        if sweep == 0 and s[0] <= (1e-10 * scale) ** 2:
+            lost = s <= (1e-10 * scale) ** 2
             fresh, b_fresh, _, _ = _b_orthonormalise(
                 rng.standard_normal((block.shape[0], int(lost.sum()))), basis, b, rng
             )
             transform = q[:, ~lost] / np.sqrt(s[~lost])
             block = np.hstack([block @ transform, fresh])
             b_block = np.hstack([b_block @ transform, b_fresh])
-            step = np.vstack(
+            coupling = np.vstack(
                 [np.sqrt(s[~lost])[:, None] * q[:, ~lost].T, np.zeros((lost.sum(), p))]
             )
-            coupling = step @ coupling
             continue
-        transform = q / np.sqrt(s)
+        root = np.sqrt(s)
+        transform = q / root
         last = sweep == 1 or s[0] >= 1e-3 * s[-1]
         if last and out is not None:
             block = np.matmul(transform.T, block.T, out=out).T
         else:
             block = block @ transform  # C-ordered, as the products of C-ordered blocks are
         b_block = b_block @ transform
-        coupling = (np.sqrt(s)[:, None] * q.T) @ coupling
+        step = root[:, None] * q.T
+        coupling = step if coupling is None else step @ coupling
         if last:
             break
     return block, b_block, coupling
