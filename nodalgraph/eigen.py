@@ -823,7 +823,10 @@ def _check_cost(m, p, n):
     A check is a dense symmetric eigensolve of the m x m projected matrix, about ``m^3``; a step
     streams the basis and solves p right-hand sides, about ``0.72 n p (m + 64)``, the constants
     fitted to timings on the benchmark machine (3.9 steps for m = 200, n = 1,343; 0.03 for
-    n = 163,842).
+    n = 163,842). Measured again with `_projected_eigenpairs` (2026-12-17, icospheres of 642 to
+    10,242 vertices, k = 50): within 15 % for m >= 150; below that a check's fixed cost of
+    about 0.3 ms makes it up to twice as dear as the model says (m = 72, n = 642: 1.4 steps
+    against 0.74).
     """
     return m**3 / (0.72 * n * p * (m + 64))
 
