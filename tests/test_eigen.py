@@ -514,10 +514,10 @@ def test_best_copies_first_fills_the_cut_cluster_with_its_best_converged_copies(
 def test_small_k_gets_enough_block_steps():
     # k = 3 on "3holes" converged in 12 block steps, one more than 8 (k + p) / p allows (by how
     # much its rounding decides): the default allows MIN_BLOCK_STEPS, and the block method (not
-    # ARPACK) answers.
+    # ARPACK) answers under "auto", which would fall back to ARPACK if it gave up.
     mesh = ng.load_mesh(shared_path("models", "closed", "3holes.off"))
-    spec = ng.eigensolve(ng.laplacian(mesh, "fem_linear"), 3, solver="block")
-    assert spec.method.startswith("block")
+    spec = ng.eigensolve(ng.laplacian(mesh, "fem_linear"), 3)
+    assert spec.method.startswith("block") and "fallback" not in spec.info
     assert spec.info["basis_size"] // spec.info["block_size"] <= eigen.MIN_BLOCK_STEPS + 1
     assert spec.residuals.max() <= 10 * eigen.BACKWARD_ERROR
 
