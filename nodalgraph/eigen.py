@@ -484,7 +484,7 @@ def _block_lanczos(
         )
     norm_a = spla.norm(a, 1)
     norm_b = spla.norm(b, 1)
-    basis, prefault = _unhinted_array(capacity, n)
+    basis, prefault, release = _unhinted_array(capacity, n)
     faulted = 0  # rows of the basis backed by memory
     projected = np.zeros((capacity, capacity))
     rng = np.random.default_rng(START_SEED)
@@ -560,16 +560,11 @@ def _block_lanczos(
             f"vectors, largest backward error {estimate[:k].max():.1e} > {target:.0e}); raise "
             "maxiter, loosen tol, or use solver='arpack'"
         )
-    # (want, m) @ (m, n) reads the basis rows in order; with the transposed copy into the
-    # C-ordered array that the sparse products want, 0.37 against 0.56 s for (n, m) @ (m, want)
-    # at 163,842 vertices (288 rows, 58 columns).
     with _small_pages():
-        transposed = pairs.vectors().T @ basis[:size]
+        vectors = _ritz_vectors(basis, size, pairs.vectors(), prefault, release)
         # The largest array by far: let the final steps reuse its memory (the last block is a
-        # view of it, and the pre-faulting function holds its mapping).
-        del basis, prefault, block
-        vectors = np.ascontiguousarray(transposed.T)
-        del transposed
+        # view of it, and the pre-faulting functions hold its mapping).
+        del basis, prefault, release, block
         values, vectors, errors, columns = _ritz_pairs(a, b, vectors, (norm_a, norm_b))
     squared_norms = np.einsum("ij,ij->j", vectors, vectors)[columns]
     bounds = errors * (norm_a + np.abs(values) * norm_b) * squared_norms
@@ -707,7 +702,7 @@ SMALL_BASIS_BYTES = 32 * 2**20
 
 
 def _unhinted_array(rows: int, columns: int):
-    """An uninitialised float64 array in ordinary 4 KiB pages, and a function pre-faulting rows.
+    """An uninitialised float64 array in ordinary 4 KiB pages, and functions backing rows or not.
 
     Bases under `SMALL_BASIS_BYTES` are plain `np.empty` arrays (and pre-faulting does
     nothing): transparent huge pages are not at stake for them in the way they are for the
@@ -727,11 +722,14 @@ def _unhinted_array(rows: int, columns: int):
     (MADV_POPULATE_WRITE): one call in place of a page fault per 4 KiB page, 0.31 s against
     0.44 s for writing 296 rows of 163,842 floats into fresh memory on the benchmark machine.
     It does nothing where the advice is unknown (other systems, Linux before 5.14).
+    ``release(start, stop)`` gives the memory of the pages wholly inside rows ``start:stop``
+    back to the system (MADV_DONTNEED): they read as zeros afterwards, and the rest of the array
+    keeps its values. Both do nothing for the small bases.
     """
     advice = getattr(mmap, "MADV_NOHUGEPAGE", None)
     small = rows * columns * 8 < SMALL_BASIS_BYTES
     if small or advice is None or not hasattr(mmap, "MAP_ANONYMOUS"):
-        return np.empty((rows, columns)), lambda start, stop: None
+        return np.empty((rows, columns)), _do_nothing, _do_nothing
     memory = mmap.mmap(-1, max(rows * columns, 1) * 8, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
     memory.madvise(advice)
     supported = True
@@ -745,8 +743,55 @@ def _unhinted_array(rows: int, columns: int):
             except OSError:  # EINVAL: a kernel without the advice; the writes fault as usual
                 supported = False
 
+    def release(start: int, stop: int) -> None:
+        page = mmap.PAGESIZE
+        first = -(-start * columns * 8 // page) * page
+        last = stop * columns * 8 // page * page
+        if last > first and hasattr(mmap, "MADV_DONTNEED"):
+            memory.madvise(mmap.MADV_DONTNEED, first, last - first)
+
     array = np.frombuffer(memory, dtype=np.float64, count=rows * columns)
-    return array.reshape(rows, columns), prefault
+    return array.reshape(rows, columns), prefault, release
+
+
+def _do_nothing(start: int, stop: int) -> None:
+    """The pre-faulting and releasing functions of a basis that is a plain `np.empty` array."""
+
+
+#: Bytes of basis rows that `_ritz_vectors` multiplies at a time: a few times the L2 cache.
+RITZ_CHUNK_BYTES = 2**22
+
+
+def _ritz_vectors(basis, size, coefficients, prefault, release):
+    """The Ritz vectors ``basis[:size]^T coefficients``, (n, w) and C-ordered.
+
+    Where the basis array has ``w`` unused rows past `size`, the vectors are written there,
+    in chunks of `RITZ_CHUNK_BYTES` of basis columns (each chunk's small (w, c) product is
+    transposed while it is in cache), and the memory of the basis rows is then released
+    (`_unhinted_array`): no fresh memory for the vectors, whose first touch would cost its
+    page faults, nor for a transposed copy, and the peak memory is that of the basis with the
+    vectors. On the benchmark machine of 2026-12-20, 272 rows of 163,842 and 58 vectors: 0.21
+    to 0.24 s against 0.33 to 0.37 s for ``(coefficients^T @ basis)`` and its transposed copy
+    into fresh memory. Elsewhere the vectors are fresh arrays; ``(w, m) @ (m, n)`` reads the
+    basis rows in order, 0.37 against 0.56 s for ``(n, m) @ (m, w)`` at 163,842 vertices
+    (288 rows, 58 columns; 2026-12-16). The vectors may be a view of `basis`.
+    """
+    n, w = basis.shape[1], coefficients.shape[1]
+    transposed = np.ascontiguousarray(coefficients.T)
+    if basis.shape[0] - size < w:
+        return np.ascontiguousarray((transposed @ basis[:size]).T)
+    prefault(size, size + w)
+    vectors = basis[size : size + w].reshape(n, w)
+    chunk = max(1, RITZ_CHUNK_BYTES // (8 * size))
+    part = np.empty((w, chunk))
+    for start in range(0, n, chunk):
+        stop = min(n, start + chunk)
+        if stop - start < chunk:
+            part = np.empty((w, stop - start))
+        vectors[start:stop] = np.matmul(transposed, basis[:size, start:stop], out=part).T
+    release(0, size)
+    release(size + w, basis.shape[0])
+    return vectors
 
 
 try:  # NumPy's switch for its huge-page advice (documented under "global state")

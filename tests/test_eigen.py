@@ -404,7 +404,7 @@ def test_basis_array_is_a_writable_c_ordered_float64_array(shape):
     """The block method's basis (4 KiB pages on Linux above SMALL_BASIS_BYTES, as the last
     shape is) behaves as `np.empty` would."""
     assert (shape[0] * shape[1] * 8 >= eigen.SMALL_BASIS_BYTES) == (shape == (600, 7000))
-    array, prefault = eigen._unhinted_array(*shape)
+    array, prefault, release = eigen._unhinted_array(*shape)
     assert array.shape == shape and array.dtype == np.float64
     assert array.flags.c_contiguous and array.flags.writeable
     half = shape[0] // 2
@@ -415,6 +415,32 @@ def test_basis_array_is_a_writable_c_ordered_float64_array(shape):
     array[half:] = np.arange(half * shape[1], array.size, dtype=np.float64).reshape(-1, shape[1])
     # Rows are where a C-ordered array puts them: the block loop writes whole rows.
     np.testing.assert_array_equal(array.ravel(), np.arange(array.size))
+    # Releasing rows zeroes at most the pages wholly inside them, and keeps every other value.
+    release(1, half)
+    release(half, half)
+    flat = array.ravel()
+    kept = np.flatnonzero(flat == np.arange(array.size))
+    zeroed = np.setdiff1d(np.arange(array.size), kept)
+    assert np.all(flat[zeroed] == 0)
+    assert zeroed.size == 0 or (zeroed.min() >= shape[1] and zeroed.max() < half * shape[1])
+    if shape == (600, 7000):  # pages of 4 KiB (512 floats) or more: rows 1 to 299 span many
+        assert zeroed.size > 0
+
+
+@pytest.mark.parametrize("rows, size", [(20, 9), (12, 9), (600, 290)])
+def test_ritz_vectors_are_the_basis_times_the_coefficients(rows, size):
+    """In the basis's spare rows (and its own memory released after) or, without room, fresh."""
+    n, w = (7000, 6) if rows == 600 else (1531, 3)
+    basis, prefault, release = eigen._unhinted_array(rows, n)
+    basis[:] = np.random.default_rng(1).standard_normal(basis.shape)
+    expected = basis[:size].T @ np.random.default_rng(2).standard_normal((size, w))
+    coefficients = np.random.default_rng(2).standard_normal((size, w))
+    vectors = eigen._ritz_vectors(basis, size, coefficients, prefault, release)
+    assert vectors.shape == (n, w) and vectors.flags.c_contiguous
+    np.testing.assert_allclose(vectors, expected, rtol=1e-13, atol=1e-12)
+    assert np.shares_memory(vectors, basis) == (rows - size >= w)
+    if rows == 600:  # a mapped basis: the memory of its rows went back to the system
+        assert not basis[1 : size - 1].any()
 
 
 def test_check_schedule_follows_the_rate_and_the_cost_of_a_check():
