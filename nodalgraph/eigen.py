@@ -572,6 +572,7 @@ def _block_lanczos(
     values, errors, columns, bounds = values[order], errors[order], columns[order], bounds[order]
     if errors[:k].max() > 10 * target and n_unmeasured:
         # The deferred measures are the one liberty taken with the basis: without them.
+        del vectors  # and the memory of the basis it may hold (`_ritz_vectors`)
         result = _block_lanczos(
             a, b, shifted, solve, k, shift, target, block_size, max_steps, False, rows
         )
@@ -592,6 +593,7 @@ def _block_lanczos(
                 f"block method: a cluster of {cluster} eigenvalues is as large as the block "
                 f"({p}), so copies may be missing; use solver='arpack' or 'dense'"
             )
+        del vectors
         result = _block_lanczos(
             a, b, shifted, solve, k, shift, target, 2 * cluster, max_steps, defer, rows
         )
@@ -772,7 +774,8 @@ def _ritz_vectors(basis, size, coefficients, prefault, release):
     page faults, nor for a transposed copy, and the peak memory is that of the basis with the
     vectors. On the benchmark machine of 2026-12-20, 272 rows of 163,842 and 58 vectors: 0.21
     to 0.24 s against 0.33 to 0.37 s for ``(coefficients^T @ basis)`` and its transposed copy
-    into fresh memory. Elsewhere the vectors are fresh arrays; ``(w, m) @ (m, n)`` reads the
+    into fresh memory (0.39 against 0.63 s inside whole solves; 3,485 rows: 4.7 against
+    7.0 ms). Elsewhere the vectors are fresh arrays; ``(w, m) @ (m, n)`` reads the
     basis rows in order, 0.37 against 0.56 s for ``(n, m) @ (m, w)`` at 163,842 vertices
     (288 rows, 58 columns; 2026-12-16). The vectors may be a view of `basis`.
     """

@@ -220,6 +220,34 @@ def test_deferred_losses_within_budget_need_no_second_solve():
     assert spec.residuals.max() <= 10 * eigen.BACKWARD_ERROR
 
 
+def test_backward_errors_above_the_bound_repeat_the_solve_without_deferring(
+    sphere4, spectra, monkeypatch
+):
+    # The final Rayleigh-Ritz step of the first run is made to report backward errors a
+    # thousand times the ones it found: the block method must solve again without deferred
+    # measures, say so, count both runs' solves, and return the same eigenpairs.
+    calls = []
+    ritz_pairs = eigen._ritz_pairs
+
+    def inflated_once(*args, **kwargs):
+        values, vectors, errors, columns = ritz_pairs(*args, **kwargs)
+        calls.append(errors.max())
+        return values, vectors, errors * (1e3 if len(calls) == 1 else 1.0), columns
+
+    monkeypatch.setattr(eigen, "_ritz_pairs", inflated_once)
+    spec = ng.eigensolve(sphere4, 30, solver="block")
+    reference = spectra["block"]
+    assert len(calls) == 2
+    assert reference.info["deferred_measures"] > 0
+    assert spec.info["first_attempt"].startswith("backward errors up to")
+    assert spec.info["deferred_measures"] == 0
+    assert spec.info["n_solves"] > spec.info["basis_size"]
+    mu = _p1_mass_lower_bound(sphere4)
+    radius = _eigenvalue_radius(spec, mu) + _eigenvalue_radius(reference, mu)
+    np.testing.assert_array_less(np.abs(spec.eigenvalues - reference.eigenvalues), radius)
+    assert spec.residuals.max() <= 10 * eigen.BACKWARD_ERROR
+
+
 def test_deferral_ends_when_a_deferred_block_lost_orthogonality(sphere4, spectra, monkeypatch):
     # Below every loss a solve leaves (~1e-15 relative), the threshold makes each measured
     # step reorthogonalise and the first deferred block fail its check: one deferral, then a
