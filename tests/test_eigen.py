@@ -455,7 +455,7 @@ def test_basis_array_is_a_writable_c_ordered_float64_array(shape):
         assert zeroed.size > 0
 
 
-@pytest.mark.parametrize("rows, size", [(20, 9), (12, 9), (600, 290)])
+@pytest.mark.parametrize("rows, size", [(20, 9), (12, 9), (11, 9), (600, 290)])
 def test_ritz_vectors_are_the_basis_times_the_coefficients(rows, size):
     """In the basis's spare rows (and its own memory released after) or, without room, fresh."""
     n, w = (7000, 6) if rows == 600 else (1531, 3)
