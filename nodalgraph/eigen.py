@@ -562,8 +562,9 @@ def _block_lanczos(
         )
     with _small_pages():
         vectors = _ritz_vectors(basis, size, pairs.vectors(), prefault, release)
-        # The largest array by far: let the final steps reuse its memory (the last block is a
-        # view of it, and the pre-faulting functions hold its mapping).
+        # The largest array by far: let the final steps reuse its memory where `_ritz_vectors`
+        # has not released it (the last block is a view of it, and the pre-faulting functions
+        # hold its mapping).
         del basis, prefault, release, block
         values, vectors, errors, columns = _ritz_pairs(a, b, vectors, (norm_a, norm_b))
     squared_norms = np.einsum("ij,ij->j", vectors, vectors)[columns]
@@ -774,8 +775,8 @@ def _ritz_vectors(basis, size, coefficients, prefault, release):
     page faults, nor for a transposed copy, and the peak memory is that of the basis with the
     vectors. On the benchmark machine of 2026-12-20, 272 rows of 163,842 and 58 vectors: 0.21
     to 0.24 s against 0.33 to 0.37 s for ``(coefficients^T @ basis)`` and its transposed copy
-    into fresh memory (0.39 against 0.63 s inside whole solves; 3,485 rows: 4.7 against
-    7.0 ms). Elsewhere the vectors are fresh arrays; ``(w, m) @ (m, n)`` reads the
+    into fresh memory (0.39 against 0.63 s inside whole solves; 264 rows of 3,485: 4.7
+    against 7.0 ms). Elsewhere the vectors are fresh arrays; ``(w, m) @ (m, n)`` reads the
     basis rows in order, 0.37 against 0.56 s for ``(n, m) @ (m, w)`` at 163,842 vertices
     (288 rows, 58 columns; 2026-12-16). The vectors may be a view of `basis`.
     """
