@@ -125,6 +125,38 @@ def test_eigenvectors_b_orthonormal(sphere4, sphere3, spectra, dense50, solver):
     assert spec.residuals.max() <= 10 * eigen.BACKWARD_ERROR
 
 
+@pytest.mark.parametrize("kind", ["fem_linear", "meyer", "fem_cubic", "belkin"])
+def test_block_method_is_equivariant_under_extreme_scales(kind):
+    # Scaling a surface by s leaves the stiffness unchanged and scales the mass by s^2, so
+    # lambda -> lambda / s^2 and the B-unit eigenvectors -> f / s. For s a power of two every
+    # floating-point operation of the operator and of the solver scales exactly, unless some
+    # threshold is absolute rather than relative: then the results are bit-for-bit those of the
+    # unit sphere times the powers of s, at 2^-20 and 2^20 alike.
+    mesh = ng.icosphere(3)
+    unit = ng.eigensolve(ng.laplacian(mesh, kind), 30, solver="block")
+    for s in (2.0**-20, 2.0**20):
+        op = ng.laplacian(ng.Mesh(mesh.vertices * s, mesh.faces), kind)
+        spec = ng.eigensolve(op, 30, solver="block")
+        assert spec.method.startswith("block") and "first_attempt" not in spec.info
+        np.testing.assert_array_equal(spec.eigenvalues * s**2, unit.eigenvalues)
+        np.testing.assert_array_equal(spec.eigenvectors * s, unit.eigenvectors)
+
+
+def test_decimal_extreme_scales_keep_the_eigenvalues_within_their_residual_bounds():
+    # For s = 1e-6 and 1e6 the coordinates are rounded, so the operators differ by rounding;
+    # the eigenvalues must still agree within the certified radii of both computations (scaled).
+    mesh = ng.icosphere(3)
+    unit_op = ng.laplacian(mesh, "fem_linear")
+    unit = ng.eigensolve(unit_op, 30, solver="block")
+    unit_radius = _eigenvalue_radius(unit, _p1_mass_lower_bound(unit_op))
+    for s in (1e-6, 1e6):
+        op = ng.laplacian(ng.Mesh(mesh.vertices * s, mesh.faces), "fem_linear")
+        spec = ng.eigensolve(op, 30, solver="block")
+        radius = _eigenvalue_radius(spec, _p1_mass_lower_bound(op)) * s**2 + unit_radius
+        assert radius < 1e-6  # tight enough to catch a missing copy (distinct values: gaps >= 1e-3)
+        np.testing.assert_array_less(np.abs(spec.eigenvalues * s**2 - unit.eigenvalues), radius)
+
+
 @pytest.mark.parametrize("solver", ["block", "arpack", "dense"])
 def test_sign_convention(spectra, dense50, solver):
     # Documented rule: the first entry within a relative 1e-8 of the largest magnitude is
