@@ -561,12 +561,21 @@ def _block_lanczos(
             "maxiter, loosen tol, or use solver='arpack'"
         )
     with _small_pages():
-        vectors = _ritz_vectors(basis, size, pairs.vectors(), prefault, release)
+        coefficients = pairs.vectors()
+        w = coefficients.shape[1]
+        # The products A X and B X of the final step go into basis rows that are backed by
+        # memory already (`_ritz_pairs`): fresh (n, w) arrays would cost their page faults.
+        spare = 2 if 2 * w <= size else 0
+        vectors = _ritz_vectors(basis, size, coefficients, prefault, release, keep=spare * w)
+        workspace = tuple(basis[i * w : (i + 1) * w].reshape(n, w) for i in range(spare))
+        values, vectors, errors, columns = _ritz_pairs(
+            a, b, vectors, (norm_a, norm_b), workspace or None
+        )
+        release(0, spare * w)
         # The largest array by far: let the final steps reuse its memory where `_ritz_vectors`
         # has not released it (the last block is a view of it, and the pre-faulting functions
         # hold its mapping).
-        del basis, prefault, release, block
-        values, vectors, errors, columns = _ritz_pairs(a, b, vectors, (norm_a, norm_b))
+        del basis, prefault, release, block, workspace
     squared_norms = np.einsum("ij,ij->j", vectors, vectors)[columns]
     bounds = errors * (norm_a + np.abs(values) * norm_b) * squared_norms
     order = _best_copies_first(values, errors, bounds, k)
@@ -604,12 +613,35 @@ def _block_lanczos(
     # One gather makes the k wanted columns, in order and with their rows in the order asked
     # for, a C-ordered array of their own.
     rows = np.arange(n) if rows is None else rows
-    with _small_pages():
-        if np.array_equal(columns[:k], np.arange(k)):
-            kept = vectors[rows, :k]
+    return values[:k], _gathered(vectors, rows, columns[:k]), errors[:k], info
+
+
+def _gathered(vectors, rows, columns):
+    """``vectors[rows][:, columns]``, a C-ordered array of its own, made a block of rows at a time.
+
+    The result is the one fresh array of the final steps that outlives them: in 4 KiB pages
+    (`_unhinted_array`), backed at once rather than page by page, and written by gathering
+    blocks of `RITZ_CHUNK_BYTES` of rows, whose columns are then picked while in cache. At
+    163,842 vertices, 58 vectors and k = 50 (2026-12-21): 29 to 34 ms for the gather into
+    backed memory (62 to 86 ms with the columns permuted), against 114 ms for
+    ``vectors[rows, :k]`` and 132 ms for ``vectors[rows[:, None], columns]`` into fresh
+    memory under `_small_pages` (its first touch alone: 67 ms).
+    """
+    n, k = rows.size, columns.size
+    out, prefault, _ = _unhinted_array(n, k)
+    prefault(0, n)
+    identity = np.array_equal(columns, np.arange(k))
+    chunk = max(1, RITZ_CHUNK_BYTES // (8 * vectors.shape[1]))
+    part = np.empty((min(chunk, n), vectors.shape[1]))
+    for start in range(0, n, chunk):
+        stop = min(n, start + chunk)
+        # mode="clip": the indices are valid, and "raise" would buffer the output.
+        block = np.take(vectors, rows[start:stop], axis=0, out=part[: stop - start], mode="clip")
+        if identity:
+            out[start:stop] = block[:, :k]
         else:
-            kept = vectors[rows[:, None], columns[:k]]
-    return values[:k], kept, errors[:k], info
+            np.take(block, columns, axis=1, out=out[start:stop], mode="clip")
+    return out
 
 
 @dataclass(frozen=True)
@@ -765,20 +797,21 @@ def _do_nothing(start: int, stop: int) -> None:
 RITZ_CHUNK_BYTES = 2**22
 
 
-def _ritz_vectors(basis, size, coefficients, prefault, release):
+def _ritz_vectors(basis, size, coefficients, prefault, release, keep=0):
     """The Ritz vectors ``basis[:size]^T coefficients``, (n, w) and C-ordered.
 
     Where the basis array has ``w`` unused rows past `size`, the vectors are written there,
     in chunks of `RITZ_CHUNK_BYTES` of basis columns (each chunk's small (w, c) product is
     transposed while it is in cache), and the memory of the basis rows is then released
-    (`_unhinted_array`): no fresh memory for the vectors, whose first touch would cost its
-    page faults, nor for a transposed copy, and the peak memory is that of the basis with the
-    vectors. On the benchmark machine of 2026-12-20, 272 rows of 163,842 and 58 vectors: 0.21
-    to 0.24 s against 0.33 to 0.37 s for ``(coefficients^T @ basis)`` and its transposed copy
-    into fresh memory (0.39 against 0.63 s inside whole solves; 264 rows of 3,485: 4.7
-    against 7.0 ms). Elsewhere the vectors are fresh arrays; ``(w, m) @ (m, n)`` reads the
-    basis rows in order, 0.37 against 0.56 s for ``(n, m) @ (m, w)`` at 163,842 vertices
-    (288 rows, 58 columns; 2026-12-16). The vectors may be a view of `basis`.
+    (`_unhinted_array`), but for the first `keep` rows, which the caller may use as workspace:
+    no fresh memory for the vectors, whose first touch would cost its page faults, nor for a
+    transposed copy, and the peak memory is that of the basis with the vectors. On the
+    benchmark machine of 2026-12-20, 272 rows of 163,842 and 58 vectors: 0.21 to 0.24 s
+    against 0.33 to 0.37 s for ``(coefficients^T @ basis)`` and its transposed copy into fresh
+    memory (0.39 against 0.63 s inside whole solves; 264 rows of 3,485: 4.7 against 7.0 ms).
+    Elsewhere the vectors are fresh arrays; ``(w, m) @ (m, n)`` reads the basis rows in order,
+    0.37 against 0.56 s for ``(n, m) @ (m, w)`` at 163,842 vertices (288 rows, 58 columns;
+    2026-12-16). The vectors may be a view of `basis`.
     """
     n, w = basis.shape[1], coefficients.shape[1]
     transposed = np.ascontiguousarray(coefficients.T)
@@ -793,7 +826,7 @@ def _ritz_vectors(basis, size, coefficients, prefault, release):
         if stop - start < chunk:
             part = np.empty((w, stop - start))
         vectors[start:stop] = np.matmul(transposed, basis[:size, start:stop], out=part).T
-    release(0, size)
+    release(keep, size)
     release(size + w, basis.shape[0])
     return vectors
 
@@ -1102,7 +1135,30 @@ def _arpack(a, b, solve, k, shift, tol, maxiter):
 RITZ_ORTHONORMALITY = 1e-11
 
 
-def _ritz_pairs(a, b, vectors, norms=None):
+def _sparse_product_into(matrix, dense, out):
+    """``matrix @ dense`` written into `out`, a block of rows of the CSR `matrix` at a time.
+
+    SciPy's sparse product has no output argument, and the fresh (n, w) array it makes costs
+    its page faults: at 163,842 vertices and w = 58, inside `_small_pages` (2026-12-21),
+    137 ms for ``A @ X`` against 29 to 34 ms for the same products of blocks of 512 to 8,192
+    rows written into memory already backed (SciPy's own kernel on each block; the blocks'
+    products are small arrays that the allocator serves again). The blocks share the
+    matrix's arrays (no copy).
+    """
+    rows = max(1, RITZ_CHUNK_BYTES // (8 * dense.shape[1]))
+    indptr, indices, data = matrix.indptr, matrix.indices, matrix.data
+    for start in range(0, matrix.shape[0], rows):
+        stop = min(matrix.shape[0], start + rows)
+        first, last = indptr[start], indptr[stop]
+        block = sp.csr_matrix(
+            (data[first:last], indices[first:last], indptr[start : stop + 1] - first),
+            shape=(stop - start, matrix.shape[1]),
+        )
+        out[start:stop] = block @ dense
+    return out
+
+
+def _ritz_pairs(a, b, vectors, norms=None, workspace=None):
     """The block method's Ritz pairs, their Rayleigh quotients and backward errors.
 
     Ritz vectors of a basis kept B-orthogonal to `ORTHOGONALITY` are B-orthonormal to about
@@ -1116,10 +1172,15 @@ def _ritz_pairs(a, b, vectors, norms=None):
     eigenvalues) and ``columns``: ``vectors[:, columns]`` is in that order too (the Rayleigh
     quotients of a tight cluster may come in another order than the Ritz values), so that the
     caller gathers only the columns it keeps. `norms` are ``(|A|_1, |B|_1)`` when the caller
-    has them.
+    has them; `workspace`, two arrays of the shape of `vectors`, receives ``A X`` and ``B X``
+    (`_sparse_product_into`) when given.
     """
-    a_vectors = a @ vectors
-    b_vectors = b @ vectors
+    if workspace is None:
+        a_vectors = a @ vectors
+        b_vectors = b @ vectors
+    else:
+        a_vectors = _sparse_product_into(a, vectors, workspace[0])
+        b_vectors = _sparse_product_into(b, vectors, workspace[1])
     gram = vectors.T @ b_vectors
     if np.max(np.abs(gram - np.eye(gram.shape[0]))) > RITZ_ORTHONORMALITY:
         del a_vectors, b_vectors

@@ -503,6 +503,45 @@ def test_ritz_vectors_are_the_basis_times_the_coefficients(rows, size):
         assert not basis[1 : size - 1].any()
 
 
+def test_ritz_vectors_keep_the_first_rows_for_the_caller():
+    basis, prefault, release = eigen._unhinted_array(600, 7000)
+    basis[:] = np.random.default_rng(1).standard_normal(basis.shape)
+    kept = basis[:12].copy()
+    coefficients = np.random.default_rng(2).standard_normal((290, 6))
+    eigen._ritz_vectors(basis, 290, coefficients, prefault, release, keep=12)
+    np.testing.assert_array_equal(basis[:12], kept)  # not released: still backed, unchanged
+    assert not basis[13:289].any()  # released (whole pages past the kept rows)
+
+
+@pytest.mark.parametrize("n, columns", [(5, 3), (20_000, 58), (20_001, 1)])
+def test_sparse_product_into_is_scipys_product(n, columns):
+    # Blocks of RITZ_CHUNK_BYTES of rows: three, the last one partial, at 20,000 x 58.
+    rng = np.random.default_rng(3)
+    entries = 8 * n
+    matrix = sp.csr_matrix(
+        (rng.standard_normal(entries), (np.repeat(np.arange(n), 8), rng.integers(0, n, entries))),
+        shape=(n, n),
+    )
+    dense = rng.standard_normal((n, columns))
+    out = np.full((n, columns), np.nan)
+    assert eigen._sparse_product_into(matrix, dense, out) is out
+    np.testing.assert_array_equal(out, matrix @ dense)  # the same kernel on each row: bitwise
+
+
+@pytest.mark.parametrize("permuted", [False, True])
+@pytest.mark.parametrize("n", [7, 90_001])
+def test_gathered_rows_and_columns(n, permuted):
+    # 90,001 x 50 floats (36 MB): a mapped, pre-faulted result, gathered in blocks of rows.
+    rng = np.random.default_rng(5)
+    vectors = rng.standard_normal((n, 58 if n > 7 else 4))
+    k = 50 if n > 7 else 3
+    columns = rng.permutation(k) if permuted else np.arange(k)
+    rows = rng.permutation(n)
+    result = eigen._gathered(vectors, rows, columns)
+    assert result.shape == (n, k) and result.flags.c_contiguous and result.flags.writeable
+    np.testing.assert_array_equal(result, vectors[rows[:, None], columns])
+
+
 def test_check_schedule_follows_the_rate_and_the_cost_of_a_check():
     # A rate of 0.1 a step from 1e-4 predicts 8 steps to 1e-12.
     p, target = 8, 1e-12
