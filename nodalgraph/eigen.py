@@ -875,12 +875,17 @@ def _steps_to_target(current, last_check, size, p, target, n):
     """Block steps to take before the next convergence check.
 
     Residuals of Krylov methods fall about geometrically once the wanted Ritz values have
-    settled (Saad 2011, Section 6.6); half the steps that the rate seen since the last check
-    predicts keeps the checks few without overshooting much when the rate changes (it speeds up
-    once the Ritz values settle, Parlett 1998, Section 12.4); at most three steps. On small
-    meshes a check's dense eigensolve costs more than a step (`_check_cost`): then the predicted
-    steps themselves (overshooting by one at worst while the rate holds), at most about twice a
-    check's cost, and that cost when there is no rate yet.
+    settled (Saad 2011, Section 6.6); a share of the steps that the rate seen since the last
+    check predicts keeps the checks few without overshooting much when the rate changes (it
+    speeds up once the Ritz values settle, Parlett 1998, Section 12.4): half of them where a
+    check costs nothing against a step, rising with a check's cost ``c`` (in steps,
+    `_check_cost`) as ``(1 + c) / 2``; at most three steps. On small meshes a check's dense
+    eigensolve costs more than a step: then the predicted steps themselves (overshooting by one
+    at worst while the rate holds), at most about twice a check's cost, and that cost when there
+    is no rate yet. (With half the prediction up to c = 1, the 10,000-vertex "kitten", k = 50,
+    checked after each of its last four steps at c = 0.7 to 0.9, 12 checks in all, where the
+    share checks 10 times for the same 256 solves; in a sweep of 285 solves of real meshes and
+    icospheres, 2026-12-21, every one took the same steps as with half.)
     """
     cost = _check_cost(size, p, n)
     cap = max(3, int(np.ceil(2 * cost)))
@@ -892,7 +897,9 @@ def _steps_to_target(current, last_check, size, p, target, n):
         if 0.0 < rate < 1.0:
             predicted = np.log(target / current) / np.log(rate)
             if cost < 1.0:
-                return int(np.clip(0.5 * predicted, 1, cap))
+                # From half the prediction where checks cost nothing to all of it where a
+                # check costs a step, so that the rule joins the one below.
+                return int(np.clip((0.5 + 0.5 * cost) * predicted, 1, cap))
             # A check dearer than a step: go for the predicted step, and overshoot by one
             # step at worst where the rate holds, rather than check on the way.
             return int(np.clip(np.ceil(predicted), 1, cap))

@@ -556,6 +556,15 @@ def test_check_schedule_follows_the_rate_and_the_cost_of_a_check():
     predicted = np.log(target / 1e-4) / np.log(0.1)
     expected = min(int(np.ceil(predicted)), max(3, int(np.ceil(2 * cost))))
     assert eigen._steps_to_target(1e-4, last, 208, p, target, 1_000) == expected > 3
+    # In between, the share of the prediction rises with the cost: (1 + cost) / 2 of it. The
+    # last checks of "kitten" (10,000 vertices, k = 50): from 1.4e-7 at m = 200 to 8.1e-10 at
+    # m = 224 predicts 3.9 more steps; at a cost of 0.68 that is 3 steps, where half would be 1.
+    middle = eigen._check_cost(224, p, 10_000)
+    assert 0.6 < middle < 0.7
+    predicted = np.log(target / 8.1e-10) / np.log((8.1e-10 / 1.4e-7) ** (p / 24))
+    assert 3.8 < predicted < 4.0
+    assert eigen._steps_to_target(8.1e-10, (200, 1.4e-7), 224, p, target, 10_000) == 3
+    # No rate yet (first check, or a rising estimate): one step, or a check's cost in steps.
     # No rate yet (first check, or a rising estimate): one step, or a check's cost in steps.
     assert eigen._steps_to_target(1e-4, None, 208, p, target, 163_842) == 1
     assert eigen._steps_to_target(1e-4, (200, 1e-5), 208, p, target, 1_000) == int(np.ceil(cost))
