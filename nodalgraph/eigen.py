@@ -622,7 +622,7 @@ def _gathered(vectors, rows, columns):
     The result is the one fresh array of the final steps that outlives them: in 4 KiB pages
     (`_unhinted_array`), backed at once rather than page by page, and written by gathering
     blocks of `RITZ_CHUNK_BYTES` of rows, whose columns are then picked while in cache. At
-    163,842 vertices, 58 vectors and k = 50 (2026-12-21): 29 to 34 ms for the gather into
+    163,842 vertices, 58 vectors and k = 50 (2026-12-20): 29 to 34 ms for the gather into
     backed memory (62 to 86 ms with the columns permuted), against 114 ms for
     ``vectors[rows, :k]`` and 132 ms for ``vectors[rows[:, None], columns]`` into fresh
     memory under `_small_pages` (its first touch alone: 67 ms).
@@ -885,7 +885,7 @@ def _steps_to_target(current, last_check, size, p, target, n):
     is no rate yet. (With half the prediction up to c = 1, the 10,000-vertex "kitten", k = 50,
     checked after each of its last four steps at c = 0.7 to 0.9, 12 checks in all, where the
     share checks 10 times for the same 256 solves; in a sweep of 285 solves of real meshes and
-    icospheres, 2026-12-21, every one took the same steps as with half.)
+    icospheres, 2026-12-20, every one took the same steps as with half.)
     """
     cost = _check_cost(size, p, n)
     cap = max(3, int(np.ceil(2 * cost)))
@@ -1146,7 +1146,7 @@ def _sparse_product_into(matrix, dense, out):
     """``matrix @ dense`` written into `out`, a block of rows of the CSR `matrix` at a time.
 
     SciPy's sparse product has no output argument, and the fresh (n, w) array it makes costs
-    its page faults: at 163,842 vertices and w = 58, inside `_small_pages` (2026-12-21),
+    its page faults: at 163,842 vertices and w = 58, inside `_small_pages` (2026-12-20),
     137 ms for ``A @ X`` against 29 to 34 ms for the same products of blocks of 512 to 8,192
     rows written into memory already backed (SciPy's own kernel on each block; the blocks'
     products are small arrays that the allocator serves again). The blocks share the
