@@ -572,9 +572,8 @@ def _block_lanczos(
             a, b, vectors, (norm_a, norm_b), workspace or None
         )
         release(0, spare * w)
-        # The largest array by far: let the final steps reuse its memory where `_ritz_vectors`
-        # has not released it (the last block is a view of it, and the pre-faulting functions
-        # hold its mapping).
+        # The largest array by far goes: its rows are released but where the vectors are (the
+        # last block is a view of it, and the pre-faulting functions hold its mapping).
         del basis, prefault, release, block, workspace
     squared_norms = np.einsum("ij,ij->j", vectors, vectors)[columns]
     bounds = errors * (norm_a + np.abs(values) * norm_b) * squared_norms

@@ -528,6 +528,23 @@ def test_sparse_product_into_is_scipys_product(n, columns):
     np.testing.assert_array_equal(out, matrix @ dense)  # the same kernel on each row: bitwise
 
 
+def test_ritz_pairs_are_the_same_with_a_workspace(sphere4):
+    # The products go into the given arrays, blockwise: the same pairs to the last bit.
+    a, b = sphere4.stiffness.tocsr(), sphere4.mass.tocsr()
+    vectors = ng.eigensolve(sphere4, 12, solver="block").eigenvectors.copy()
+    workspace = (np.empty_like(vectors), np.empty_like(vectors))
+    plain = eigen._ritz_pairs(a, b, vectors.copy())
+    into = eigen._ritz_pairs(a, b, vectors.copy(), None, workspace)
+    for first, second in zip(plain, into, strict=True):
+        np.testing.assert_array_equal(first, second)
+    # The workspace held A X and B X, and ends with the residual and B X times the quotients.
+    values, _, _, columns = into
+    quotients = np.empty_like(values)
+    quotients[columns] = values
+    np.testing.assert_array_equal(workspace[1], (b @ vectors) * quotients)
+    np.testing.assert_array_equal(workspace[0], a @ vectors - workspace[1])
+
+
 @pytest.mark.parametrize("permuted", [False, True])
 @pytest.mark.parametrize("n", [7, 90_001])
 def test_gathered_rows_and_columns(n, permuted):
