@@ -846,13 +846,15 @@ _page_advice = {"users": 0, "saved": True}
 def _small_pages():
     """NumPy's huge-page advice off for the arrays made inside, in every thread.
 
-    The final steps of the block method make a few fresh (n, k) arrays, each written once and
-    read a few times; with huge-page advice their first touch may compact memory (see
-    `_unhinted_array`). On the benchmark machine, 163,842 vertices and k = 50, in a fresh
-    process: 0.41 against 0.65 s for the final steps (the sparse product with ``B`` alone
-    0.07 against 0.20 s), and 7.52 against 7.83 s for the whole solve (medians of four fresh
-    processes each, alternating). The switch is NumPy's own (``NUMPY_MADVISE_HUGEPAGE``'s),
-    process-wide: the first of concurrent callers turns the advice off, the last one restores it.
+    The final steps of the block method may make fresh (n, k) arrays (where the basis has no
+    room for their products, see `_ritz_vectors` and `_ritz_pairs`, and in a Rayleigh-Ritz
+    step), each written once and read a few times; with huge-page advice their first touch may
+    compact memory (see `_unhinted_array`). On the benchmark machine, 163,842 vertices and
+    k = 50, in a fresh process: 0.41 against 0.65 s for the final steps (the sparse product
+    with ``B`` alone 0.07 against 0.20 s), and 7.52 against 7.83 s for the whole solve (medians
+    of four fresh processes each, alternating). The switch is NumPy's own
+    (``NUMPY_MADVISE_HUGEPAGE``'s), process-wide: the first of concurrent callers turns the
+    advice off, the last one restores it.
     """
     if _set_madvise_hugepage is None:
         yield
