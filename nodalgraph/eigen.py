@@ -565,13 +565,11 @@ def _block_lanczos(
         w = coefficients.shape[1]
         # The products A X and B X of the final step go into basis rows that are backed by
         # memory already (`_ritz_pairs`): fresh (n, w) arrays would cost their page faults.
-        spare = 2 if 2 * w <= size else 0
-        vectors = _ritz_vectors(basis, size, coefficients, prefault, release, keep=spare * w)
-        workspace = tuple(basis[i * w : (i + 1) * w].reshape(n, w) for i in range(spare))
-        values, vectors, errors, columns = _ritz_pairs(
-            a, b, vectors, (norm_a, norm_b), workspace or None
-        )
-        release(0, spare * w)
+        keep = 2 * w if 2 * w <= size else 0
+        vectors = _ritz_vectors(basis, size, coefficients, prefault, release, keep=keep)
+        workspace = (basis[:w].reshape(n, w), basis[w:keep].reshape(n, w)) if keep else None
+        values, vectors, errors, columns = _ritz_pairs(a, b, vectors, (norm_a, norm_b), workspace)
+        release(0, keep)
         # The largest array by far goes: its rows are released but where the vectors are (the
         # last block is a view of it, and the pre-faulting functions hold its mapping).
         del basis, prefault, release, block, workspace

@@ -493,8 +493,8 @@ def test_ritz_vectors_are_the_basis_times_the_coefficients(rows, size):
     n, w = (7000, 6) if rows == 600 else (1531, 3)
     basis, prefault, release = eigen._unhinted_array(rows, n)
     basis[:] = np.random.default_rng(1).standard_normal(basis.shape)
-    expected = basis[:size].T @ np.random.default_rng(2).standard_normal((size, w))
     coefficients = np.random.default_rng(2).standard_normal((size, w))
+    expected = basis[:size].T @ coefficients
     vectors = eigen._ritz_vectors(basis, size, coefficients, prefault, release)
     assert vectors.shape == (n, w) and vectors.flags.c_contiguous
     np.testing.assert_allclose(vectors, expected, rtol=1e-13, atol=1e-12)
@@ -581,7 +581,6 @@ def test_check_schedule_follows_the_rate_and_the_cost_of_a_check():
     predicted = np.log(target / 8.1e-10) / np.log((8.1e-10 / 1.4e-7) ** (p / 24))
     assert 3.8 < predicted < 4.0
     assert eigen._steps_to_target(8.1e-10, (200, 1.4e-7), 224, p, target, 10_000) == 3
-    # No rate yet (first check, or a rising estimate): one step, or a check's cost in steps.
     # No rate yet (first check, or a rising estimate): one step, or a check's cost in steps.
     assert eigen._steps_to_target(1e-4, None, 208, p, target, 163_842) == 1
     assert eigen._steps_to_target(1e-4, (200, 1e-5), 208, p, target, 1_000) == int(np.ceil(cost))
