@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from hypothesis import HealthCheck, settings
 
 import nodalgraph as ng
 
@@ -19,6 +20,23 @@ def _shared_root() -> Path:
     beside = Path(__file__).resolve().parents[2] / "shared"
     return beside if beside.exists() else Path("/work/shared")
 
+
+# Property-based tests: a small budget by default (CI), a larger one for local audits with
+# HYPOTHESIS_PROFILE=thorough. Deadlines are off: a timing is not a property.
+settings.register_profile(
+    "ci",
+    max_examples=25,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+settings.register_profile(
+    "thorough",
+    max_examples=1000,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 DATA = _shared_root() / "data"
 # The studies, the notebooks (their kernels inherit the environment) and the command lines find
