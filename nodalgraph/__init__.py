@@ -8,7 +8,14 @@ The pipeline, one stage a function::
 """
 
 from .eigen import Spectrum, eigensolve
-from .errors import MeshError, MeshWarning, NodalGraphError, OperatorError, SolverError
+from .errors import (
+    MeshError,
+    MeshWarning,
+    NodalGraphError,
+    OperatorError,
+    RenderError,
+    SolverError,
+)
 from .mesh import CleanReport, Mesh, clean_mesh, load_mesh
 from .nodal import (
     CourantReport,
@@ -71,6 +78,7 @@ __all__ = [
     "NodalSet",
     "Operator",
     "OperatorError",
+    "RenderError",
     "SolverError",
     "Segmentation",
     "Spectrum",

@@ -3,6 +3,21 @@
 Every error a user can trigger by passing bad input is raised at the boundary of the library as one
 of these, with a message naming the argument or file, the defect, the counts and the first
 offending indices, and what to change.
+
+One convention: a function raises the exception of the stage that owns it, for a bad argument and
+for bad data alike.
+
+============================  ===================================================================
+stage                         exception
+============================  ===================================================================
+meshes (files, arrays,        `MeshError`
+noise, simplification)
+operators                     `OperatorError`
+eigensolver                   `SolverError`
+nodal sets, domains,          `NodalError`
+segmentations, their measures
+pictures and output files     `RenderError`
+============================  ===================================================================
 """
 
 from __future__ import annotations
@@ -26,6 +41,10 @@ class SolverError(NodalGraphError, RuntimeError):
 
 class NodalError(NodalGraphError, ValueError):
     """Bad input to the nodal-set and nodal-domain functions (index, values, shapes)."""
+
+
+class RenderError(NodalGraphError, ValueError):
+    """A picture or output file cannot be made: bad view, colours, or output path."""
 
 
 class MeshWarning(UserWarning):
