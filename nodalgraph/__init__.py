@@ -16,7 +16,7 @@ from .errors import (
     RenderError,
     SolverError,
 )
-from .mesh import CleanReport, Mesh, clean_mesh, load_mesh
+from .mesh import CleanReport, Mesh, VertexRings, clean_mesh, load_mesh
 from .nodal import (
     CourantReport,
     NodalDecomposition,
@@ -83,6 +83,7 @@ __all__ = [
     "Segmentation",
     "Spectrum",
     "SyntheticCollection",
+    "VertexRings",
     "clean_mesh",
     "compose_segmentation",
     "courant_report",

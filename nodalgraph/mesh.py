@@ -1,7 +1,9 @@
 """Triangle meshes: a thin, validated value, and loading from files.
 
-`Mesh` holds the vertex and face arrays and derives everything else (edges, boundary, components,
-areas) lazily. It is validated once, on construction: a mesh that exists is usable by every
+`Mesh` holds the vertex and face arrays and derives everything else lazily, once, as read-only
+arrays: the topology every later stage walks (edges, edge-face incidence, opposite corners,
+one-rings in cyclic order, boundary loops, components) and the geometry (areas, normals, edge
+lengths). It is validated once, on construction: a mesh that exists is usable by every
 operator. File formats are trimesh's job (OFF, OBJ, PLY, STL and more, gzip-compressed or not);
 this module only looks at the raw arrays trimesh returns with ``process=False`` so that no defect is
 hidden by a silent merge.
@@ -115,29 +117,50 @@ class Mesh:
     def n_faces(self) -> int:
         return int(self.faces.shape[0])
 
+    # -- topology --------------------------------------------------------------------------------
+    # Every array below is computed once, on first use, and read-only: the operators, the nodal
+    # stage and the critical-point counter share them instead of recomputing their own copies.
+
     @cached_property
     def _half_edges(self) -> np.ndarray:
         """(start, end) of every face side, shape (3 n_faces, 2): side i of face f is row 3f+i."""
-        return np.stack([self.faces, np.roll(self.faces, -1, axis=1)], axis=-1).reshape(-1, 2)
+        return _read_only(
+            np.stack([self.faces, np.roll(self.faces, -1, axis=1)], axis=-1).reshape(-1, 2)
+        )
 
     @cached_property
     def _edge_data(self):
-        edges, _, inverse, counts = _group_rows(np.sort(self._half_edges, axis=1))
-        return edges, inverse.reshape(-1, 3), counts
+        import trimesh
+
+        sides = np.sort(self._half_edges, axis=1)
+        # trimesh packs each integer row into one key; with the columns swapped the keys sort
+        # like the rows, (lower vertex, higher vertex), so the unique edges come out sorted.
+        first, inverse = trimesh.grouping.unique_rows(sides[:, ::-1])
+        edges = sides[first]
+        counts = np.bincount(inverse, minlength=first.size)
+        return (
+            _read_only(edges),
+            _read_only(inverse.astype(np.int64).reshape(-1, 3)),
+            _read_only(counts.astype(np.int64)),
+        )
 
     @property
     def edges(self) -> np.ndarray:
-        """Unique undirected edges, shape (n_edges, 2), each row sorted, rows sorted."""
+        """Unique undirected edges, shape (n_edges, 2), int64: each row sorted, rows sorted."""
         return self._edge_data[0]
 
     @property
     def face_edges(self) -> np.ndarray:
-        """Edge index of each face side, shape (n_faces, 3): side i joins corners i and i+1."""
+        """Edge of each face side, shape (n_faces, 3): side i joins corners i and (i + 1) % 3.
+
+        ``edges[face_edges[f, i]]`` is ``sorted((faces[f, i], faces[f, (i + 1) % 3]))``; the
+        corner opposite side i is corner ``(i + 2) % 3``.
+        """
         return self._edge_data[1]
 
     @property
     def edge_face_counts(self) -> np.ndarray:
-        """Number of faces at each edge, shape (n_edges,)."""
+        """Number of faces at each edge, shape (n_edges,): 1 on the boundary, 2 inside."""
         return self._edge_data[2]
 
     @property
@@ -145,9 +168,56 @@ class Mesh:
         return int(self.edges.shape[0])
 
     @cached_property
+    def _edge_sides(self) -> np.ndarray:
+        """The face sides (rows of `_half_edges`) on each edge, shape (n_edges, 2), -1 if none."""
+        sides = self.face_edges.ravel()
+        order = np.argsort(sides, kind="stable")
+        counts = self.edge_face_counts
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        out = np.full((self.n_edges, 2), -1, dtype=np.int64)
+        out[:, 0] = order[starts]
+        two = counts == 2
+        out[two, 1] = order[starts[two] + 1]
+        return out
+
+    @cached_property
+    def edge_faces(self) -> np.ndarray:
+        """The faces at each edge, shape (n_edges, 2), int64.
+
+        Row e holds the one or two faces having `edges[e]` as a side, the lower face index first;
+        a boundary edge has -1 in the second column. (The mesh is manifold: no edge has more.)
+        """
+        sides = self._edge_sides
+        return _read_only(np.where(sides >= 0, sides // 3, -1))
+
+    @cached_property
+    def edge_opposite_vertices(self) -> np.ndarray:
+        """The vertex opposite each edge in each of its faces, shape (n_edges, 2), int64.
+
+        Aligned with `edge_faces`: ``edge_opposite_vertices[e, j]`` is the corner of face
+        ``edge_faces[e, j]`` that is not on edge e, and -1 where that face is -1. These are the
+        corners whose angles enter the cotangent weight of the edge.
+        """
+        sides = self._edge_sides
+        # The corner opposite side i of face f is corner (i + 2) % 3, i.e. row 3f + (i + 2) % 3.
+        opposite = (sides // 3) * 3 + (sides % 3 + 2) % 3
+        return _read_only(np.where(sides >= 0, self.faces.ravel()[opposite], -1))
+
+    @cached_property
+    def edge_lengths(self) -> np.ndarray:
+        """Euclidean length of each edge, shape (n_edges,)."""
+        p = self.vertices[self.edges]
+        return _read_only(np.linalg.norm(p[:, 1] - p[:, 0], axis=1))
+
+    @cached_property
+    def boundary_edge_indices(self) -> np.ndarray:
+        """Indices (into `edges`) of the edges with exactly one face, sorted, shape (k,)."""
+        return _read_only(np.flatnonzero(self.edge_face_counts == 1))
+
+    @cached_property
     def boundary_edges(self) -> np.ndarray:
-        """Edges with exactly one face, shape (n_boundary_edges, 2)."""
-        return self.edges[self.edge_face_counts == 1]
+        """Edges with exactly one face, shape (n_boundary_edges, 2), rows as in `edges`."""
+        return _read_only(self.edges[self.boundary_edge_indices])
 
     @property
     def is_closed(self) -> bool:
@@ -157,32 +227,45 @@ class Mesh:
     @cached_property
     def boundary_vertices(self) -> np.ndarray:
         """Sorted indices of the vertices on the boundary."""
-        return np.unique(self.boundary_edges)
+        return _read_only(np.unique(self.boundary_edges))
+
+    @cached_property
+    def vertex_neighbors(self) -> VertexRings:
+        """The one-ring of every vertex, in cyclic order around it.
+
+        Returns
+        -------
+        VertexRings
+            ``rings[v]`` lists the neighbours of v so that consecutive ones span a face with v.
+            Around an interior vertex the ring is closed (its last and first neighbours also
+            span a face); around a boundary vertex it is open and runs from one boundary
+            neighbour to the other. Orientation: the ring turns like the winding of the
+            lowest-index face at v, i.e. it starts ``faces[f, i + 1], faces[f, i + 2]`` where
+            ``faces[f, i] == v`` for that face; on a consistently oriented mesh every ring is
+            counter-clockwise seen from the side the face normals point to. Ring sizes are the
+            vertex degrees and sum to ``2 n_edges``.
+        """
+        return _vertex_rings(self)
 
     @cached_property
     def boundary_loops(self) -> list[np.ndarray]:
         """The boundary as closed loops of vertex indices, each in walking order.
 
-        On a manifold mesh every boundary vertex has exactly two boundary edges, so the loops are
-        the cycles of the boundary-edge graph.
+        On a manifold mesh every boundary vertex has exactly two boundary edges, so the boundary
+        is a union of disjoint cycles. Each loop starts at its lowest vertex and walks along the
+        side of the boundary face there, in its winding: on a consistently oriented mesh the
+        surface lies to the left of every loop, seen from the side the normals point to. Loops
+        are ordered by their first vertex; each is a read-only int64 array.
         """
-        import networkx as nx
-
-        graph = nx.Graph()
-        graph.add_edges_from(map(tuple, self.boundary_edges.tolist()))
-        loops = []
-        for component in sorted(nx.connected_components(graph), key=min):
-            start = min(component)
-            cycle = [u for u, _ in nx.find_cycle(graph.subgraph(component), source=start)]
-            loops.append(np.asarray(cycle, dtype=np.int64))
-        return loops
+        return _boundary_loops(self)
 
     @cached_property
     def _components(self):
         n = self.n_vertices
         rows, cols = self.edges[:, 0], self.edges[:, 1]
         graph = sp.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
-        return connected_components(graph, directed=False)
+        count, labels = connected_components(graph, directed=False)
+        return count, _read_only(labels.astype(np.int64))
 
     @property
     def n_components(self) -> int:
@@ -207,12 +290,12 @@ class Mesh:
     @cached_property
     def face_areas(self) -> np.ndarray:
         """Area of each face, shape (n_faces,)."""
-        return 0.5 * np.linalg.norm(self._face_cross, axis=1)
+        return _read_only(0.5 * np.linalg.norm(self._face_cross, axis=1))
 
     @cached_property
     def _face_cross(self) -> np.ndarray:
         p = self.vertices[self.faces]
-        return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        return _read_only(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
 
     @property
     def area(self) -> float:
@@ -222,13 +305,12 @@ class Mesh:
     @cached_property
     def face_normals(self) -> np.ndarray:
         """Unit normal of each face (by its winding), shape (n_faces, 3)."""
-        return self._face_cross / (2.0 * self.face_areas[:, None])
+        return _read_only(self._face_cross / (2.0 * self.face_areas[:, None]))
 
     @cached_property
     def mean_edge_length(self) -> float:
         """Mean length of the unique edges."""
-        e = self.vertices[self.edges]
-        return float(np.linalg.norm(e[:, 1] - e[:, 0], axis=1).mean())
+        return float(self.edge_lengths.mean())
 
     @cached_property
     def misoriented_edges(self) -> np.ndarray:
@@ -238,7 +320,7 @@ class Mesh:
         ids = self.face_edges.ravel()
         n_forward = np.bincount(ids[forward], minlength=self.n_edges)
         bad = (self.edge_face_counts == 2) & (n_forward != 1)
-        return self.edges[bad]
+        return _read_only(self.edges[bad])
 
     @property
     def bounding_radius(self) -> float:
@@ -252,6 +334,206 @@ class Mesh:
             f"components={self.n_components}, boundary_loops={len(self.boundary_loops)}, "
             f"genus={self.genus:g})"
         )
+
+
+@dataclass(frozen=True, eq=False)
+class VertexRings:
+    """The one-rings of all vertices, packed: ring v is ``neighbors[offsets[v]:offsets[v + 1]]``.
+
+    Attributes
+    ----------
+    offsets : ndarray, shape (n_vertices + 1,)
+        Where each ring starts in `neighbors`; ``np.diff(offsets)`` are the vertex degrees.
+    neighbors : ndarray, shape (2 n_edges,)
+        The neighbours of every vertex in cyclic order (see `Mesh.vertex_neighbors`).
+    faces : ndarray, shape (2 n_edges,)
+        Aligned with `neighbors`: the face spanned by the vertex, this neighbour and the next one
+        of the ring (the first, for the last neighbour of a closed ring); -1 after the last
+        neighbour of an open ring.
+    closed : ndarray, shape (n_vertices,), bool
+        Whether the ring is closed (an interior vertex) or open (a boundary vertex).
+
+    All arrays are int64 (`closed` bool) and read-only. ``rings[v]`` is the ring of vertex v.
+    """
+
+    offsets: np.ndarray
+    neighbors: np.ndarray
+    faces: np.ndarray
+    closed: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.closed.shape[0])
+
+    def __getitem__(self, vertex) -> np.ndarray:
+        return self.neighbors[self.offsets[vertex] : self.offsets[vertex + 1]]
+
+    @property
+    def sizes(self) -> np.ndarray:
+        """Degree of every vertex, shape (n_vertices,)."""
+        return np.diff(self.offsets)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
+def _distances_to_tail(successor: np.ndarray) -> np.ndarray:
+    """Steps from each node to the end of its list, for disjoint lists given by `successor`.
+
+    `successor` holds the next node of each node, -1 at a tail. Pointer jumping (Wyllie, 1979):
+    every round doubles the distance each pointer spans, so ceil(log2(longest list)) rounds of
+    vectorised work rank all lists at once.
+    """
+    distance = (successor >= 0).astype(np.int64)
+    jump = successor.copy()
+    active = np.flatnonzero(jump >= 0)
+    while active.size:
+        target = jump[active]
+        distance[active] += distance[target]
+        jump[active] = jump[target]
+        active = active[jump[active] >= 0]
+    return distance
+
+
+def _walk_order(successor: np.ndarray, label: np.ndarray, heads: np.ndarray) -> np.ndarray:
+    """Position of every node along its cycle, counted from the cycle's node in `heads`.
+
+    `successor` is a permutation made of disjoint cycles, `label` the cycle of each node, and
+    `heads` a boolean mask with one node a cycle.
+    """
+    cut = successor.copy()
+    cut[heads[successor]] = -1
+    length = np.bincount(label)
+    return length[label] - 1 - _distances_to_tail(cut)
+
+
+def _cycle_labels(successor: np.ndarray) -> np.ndarray:
+    """Connected component of every node of the functional graph `successor` (-1: no edge)."""
+    n = successor.size
+    has = successor >= 0
+    graph = sp.coo_matrix(
+        (np.ones(int(has.sum())), (np.flatnonzero(has), successor[has])), shape=(n, n)
+    )
+    return connected_components(graph, directed=True, connection="weak")[1]
+
+
+def _vertex_rings(mesh: Mesh) -> VertexRings:
+    """One-rings by walking, at every vertex at once, from face to face across shared edges.
+
+    Each corner c of a face (vertex v, next corner a, previous corner b) gives two directed
+    steps of v's ring, a -> b (node 2c, the face's winding) and b -> a (node 2c + 1). The step
+    after a -> b continues from b in the other face at the edge (v, b). These successors form,
+    per vertex, two walks (one each way round, whatever the faces' orientations); the ring takes
+    the one through node 2 c0 of the lowest corner c0 at v. A closed walk is cut before that
+    node, an open one starts at its boundary end.
+    """
+    faces = mesh.faces
+    n_corners = faces.size
+    corner = np.arange(n_corners)
+    face_of = corner // 3
+    vertex = faces.ravel()
+    following = np.roll(faces, -1, axis=1).ravel()
+    preceding = np.roll(faces, 1, axis=1).ravel()
+    start = np.stack([following, preceding], axis=1).ravel()
+    end = np.stack([preceding, following], axis=1).ravel()
+    # Step a -> b of corner i crosses side (i + 2) % 3 (from b to v); b -> a crosses side i.
+    side_edges = mesh.face_edges.ravel()
+    across = np.stack([side_edges[face_of * 3 + (corner % 3 + 2) % 3], side_edges], axis=1)
+    step_face = np.repeat(face_of, 2)
+    step_vertex = np.repeat(vertex, 2)
+    pair = mesh.edge_faces[across.ravel()]
+    other = np.where(pair[:, 0] == step_face, pair[:, 1], pair[:, 0])
+    successor = np.full(2 * n_corners, -1, dtype=np.int64)
+    inside = np.flatnonzero(other >= 0)
+    other_faces = faces[other[inside]]
+    k = np.argmax(other_faces == step_vertex[inside, None], axis=1)
+    other_corner = other[inside] * 3 + k
+    reversed_step = following[other_corner] != end[inside]
+    successor[inside] = 2 * other_corner + reversed_step
+
+    label = _cycle_labels(successor)
+    n_vertices = mesh.n_vertices
+    _, lowest_corner = np.unique(vertex, return_index=True)
+    kept = np.flatnonzero(label == label[2 * lowest_corner][step_vertex])
+    compact = np.full(2 * n_corners, -1, dtype=np.int64)
+    compact[kept] = np.arange(kept.size)
+    kept_successor = np.where(successor[kept] >= 0, compact[np.maximum(successor[kept], 0)], -1)
+    kept_vertex = step_vertex[kept]
+    closed = np.ones(n_vertices, dtype=bool)
+    closed[mesh.boundary_vertices] = False
+    # Closed rings are cut just before their lowest corner's step; open ones end at the boundary.
+    head = np.zeros(kept.size, dtype=bool)
+    head[compact[2 * lowest_corner[closed]]] = True
+    cut = kept_successor.copy()
+    cut[(cut >= 0) & head[np.maximum(cut, 0)]] = -1
+    distance = _distances_to_tail(cut)
+    steps = np.bincount(kept_vertex, minlength=n_vertices)
+    position = steps[kept_vertex] - 1 - distance
+
+    sizes = steps + ~closed
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    slot = offsets[kept_vertex] + position
+    neighbors = np.empty(offsets[-1], dtype=np.int64)
+    ring_faces = np.full(offsets[-1], -1, dtype=np.int64)
+    neighbors[slot] = start[kept]
+    ring_faces[slot] = step_face[kept]
+    tail = (distance == 0) & ~closed[kept_vertex]
+    neighbors[slot[tail] + 1] = end[kept[tail]]
+    return VertexRings(
+        offsets=_read_only(offsets),
+        neighbors=_read_only(neighbors),
+        faces=_read_only(ring_faces),
+        closed=_read_only(closed),
+    )
+
+
+def _boundary_loops(mesh: Mesh) -> list[np.ndarray]:
+    """Boundary loops by walking all boundary edges at once (see `Mesh.boundary_loops`).
+
+    Each boundary edge gives two directed steps: node 2k along its face's winding, node 2k + 1
+    against it. The step into vertex b continues along b's other boundary edge, away from b;
+    each loop is then two cycles of steps, one each way round.
+    """
+    edge_ids = mesh.boundary_edge_indices
+    if edge_ids.size == 0:
+        return []
+    half = mesh._half_edges[mesh._edge_sides[edge_ids, 0]]
+    n = edge_ids.size
+    start = np.stack([half[:, 0], half[:, 1]], axis=1).ravel()
+    end = np.stack([half[:, 1], half[:, 0]], axis=1).ravel()
+    # The two boundary edges at each boundary vertex (exactly two on a manifold mesh).
+    ends = np.concatenate([half[:, 0], half[:, 1]])
+    owner = np.concatenate([np.arange(n), np.arange(n)])
+    order = np.argsort(ends, kind="stable")
+    pairs = owner[order].reshape(-1, 2)
+    pair_vertex = ends[order][::2]
+    slot = np.searchsorted(pair_vertex, end)
+    this_edge = np.repeat(np.arange(n), 2)
+    next_edge = np.where(pairs[slot, 0] == this_edge, pairs[slot, 1], pairs[slot, 0])
+    successor = 2 * next_edge + (half[next_edge, 0] != end)
+
+    # Each loop is two cycles, one each way round, meeting every vertex once. A cycle's first
+    # step leaves the loop's lowest vertex; of the two, keep the one along its face's winding
+    # (even node), or when both or neither are, the one on the lower boundary edge.
+    label = _cycle_labels(successor)
+    n_cycles = int(label.max()) + 1
+    lowest = np.full(n_cycles, np.iinfo(np.int64).max)
+    np.minimum.at(lowest, label, start)
+    node = np.arange(2 * n)
+    first = np.empty(n_cycles, dtype=np.int64)
+    leaving = np.flatnonzero(start == lowest[label])
+    first[label[leaving]] = leaving
+    key = (first % 2) * n + first // 2
+    keep = key < key[label[first ^ 1]]
+    head = np.zeros(2 * n, dtype=bool)
+    head[first] = True
+    position = _walk_order(successor, label, head)
+    members = node[keep[label]]
+    members = members[np.lexsort((position[members], lowest[label[members]]))]
+    sizes = np.bincount(label[members], minlength=n_cycles)[keep]
+    sizes = sizes[np.argsort(lowest[keep], kind="stable")]
+    return [_read_only(loop) for loop in np.split(start[members], np.cumsum(sizes)[:-1])]
 
 
 def _as_arrays(vertices, faces, name):
