@@ -7,7 +7,6 @@ from inside NumPy, SciPy, trimesh or networkx, and never a silent wrong answer.
 
 from __future__ import annotations
 
-import os
 import warnings
 
 import numpy as np
@@ -471,12 +470,13 @@ def test_write_ply_bad_paths(tmp_path, decomposition):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]  # nothing written
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
-def test_write_ply_read_only_folder(tmp_path, decomposition):
-    folder = tmp_path / "locked"
-    folder.mkdir(mode=0o500)
-    with pytest.raises(OSError, match="write_ply: cannot write .* choose a writable location"):
-        ng.write_ply(decomposition, folder / "x.ply")
+def test_write_ply_under_a_file_deeper_down(tmp_path, decomposition):
+    # No one, root included, can make a folder inside a regular file.
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    with pytest.raises(OSError, match="write_ply: cannot write .*a_file' is a file, not a folder"):
+        ng.write_ply(decomposition, a_file / "sub" / "deeper" / "x.ply")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
 
 
 def test_render_bad_paths(tmp_path, spectrum, decomposition, sphere):
@@ -548,8 +548,16 @@ def test_render_functions_bad_input(tmp_path, sphere, functions, options, match)
 
 
 def test_render_a_zero_function(tmp_path, sphere):
+    import matplotlib.pyplot as plt
+
     path = ng.render_functions(sphere, np.zeros(N_VERTICES), tmp_path / "zero.png")
-    assert path == tmp_path / "zero.png" and path.stat().st_size > 0
+    assert path == tmp_path / "zero.png"
+    pixels = plt.imread(path)[..., :3].reshape(-1, 3)
+    drawn = pixels[(pixels < 0.99).any(axis=1)]
+    # The sphere is drawn (a good part of the picture is not background), in the colourless
+    # middle of the diverging map: red and blue agree to a few 8-bit steps everywhere.
+    assert drawn.shape[0] > 0.2 * pixels.shape[0]
+    assert np.abs(drawn[:, 0] - drawn[:, 2]).max() < 4 / 255
 
 
 # ---------------------------------------------------------------------------------------------
@@ -634,7 +642,8 @@ def test_demo_output_folder_that_is_a_file(tmp_path, capsys):
 
     a_file = tmp_path / "out"
     a_file.write_text("")
-    with pytest.raises(SystemExit) as info:
-        main(["--out", str(a_file), "--shape", "sphere"])
-    assert info.value.code == 2  # argparse's usage error, before any eigensolve
-    assert "is a file; give a folder" in capsys.readouterr().err
+    # argparse's usage status, before any eigensolve, and one line.
+    assert main(["--out", str(a_file), "--shape", "sphere"]) == 2
+    assert capsys.readouterr().err.endswith(
+        f"argument --out: {a_file} is a file, not a folder (see nodalgraph-demo --help)\n"
+    )
