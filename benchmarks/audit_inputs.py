@@ -1,0 +1,3909 @@
+"""Hostile-input audit of nodalgraph's public entry points (issue 22).
+
+One command generates about ``--n`` hostile and careless inputs, deterministically from ``--seed``,
+runs each in a worker process and classifies what happened::
+
+    python benchmarks/audit_inputs.py --n 2000 --out /work/audit/latest.md
+
+writes the Markdown report (a table per category and the findings by owning module) and
+``latest.json`` beside it (every case: its input, the outcome and the message). One case again,
+in this process, with its traceback::
+
+    python benchmarks/audit_inputs.py --n 2000 --case 123
+
+Outcomes:
+
+* **clear error**: an ``ng.NodalGraphError`` subclass whose message names the argument or file
+  (for the read-only checks: numpy's "read-only" ``ValueError``, or a frozen dataclass refusing
+  the assignment);
+* **valid result**: a value that passes the case's check, which compares with an independent
+  reference where one exists (a strict parse of the file written here, the unscaled problem, a
+  brute-force metric, ``scipy.linalg.eigh``);
+* **refused valid**: an ``ng`` error for an input that has a valid answer;
+* **crash**: the worker process died by a signal (a worker runs one case at a time, so the case
+  is known without re-running a batch);
+* **hang**: the case did not finish within its timeout (the worker is killed and restarted);
+* **leaked**: any other exception type, or an ``ng`` error whose message names none of the
+  arguments or files involved, or says something false ("no such file" for a FIFO);
+* **silently wrong**: a result that disagrees with the reference or an invariant, or an input
+  accepted that has no valid answer.
+
+The references are deliberately independent of the library: the files are written here from known
+arrays and parsed back by strict readers of exactly the subset written (``_ref_off``, ...), the
+metrics are recomputed by brute force over all pairs of faces, the eigenvalues by dense LAPACK on
+the operator's matrices. What a file or array *means* (is it a valid mesh?) is decided by building
+``ng.Mesh`` from the reference arrays, so the file cases test the readers and the array cases test
+the validation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import json
+import math
+import os
+import re
+import resource
+import selectors
+import shutil
+import signal
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+import traceback
+import warnings
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+#: Who fixes what (issue 22's helpers): category of a case -> owning module.
+OWNERS = {
+    "files": "mesh",
+    "mesh arrays": "mesh",
+    "shapes and sizes": "mesh",
+    "laplacian": "cli",
+    "eigensolve": "eigen",
+    "nodal": "nodal",
+    "metrics": "studies",
+    "render": "studies",
+    "studies": "studies",
+    "read-only": "by attribute",
+    "command lines": "cli",
+}
+
+#: Share of the cases each category gets.
+SHARES = {
+    "files": 0.30,
+    "mesh arrays": 0.075,
+    "shapes and sizes": 0.035,
+    "laplacian": 0.07,
+    "eigensolve": 0.15,
+    "nodal": 0.15,
+    "metrics": 0.10,
+    "render": 0.028,
+    "studies": 0.027,
+    "read-only": 0.045,
+    "command lines": 0.022,
+}
+
+RESULTS = ("error", "valid", "refused", "crash", "hang", "leaked", "wrong")
+COLUMNS = {
+    "error": "clear error",
+    "valid": "valid result",
+    "refused": "refused valid",
+    "crash": "crash",
+    "hang": "hang",
+    "leaked": "leaked",
+    "wrong": "silently wrong",
+}
+
+DEFAULT_TIMEOUT = 30.0
+DEFAULT_MEMORY = 3 << 30
+
+# =============================================================================================
+# Evaluation helpers (used in the workers).
+
+
+def _short(text, limit: int = 160) -> str:
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _named(name: str, message: str) -> bool:
+    """Whether `name` occurs in `message` as a word (case-insensitive)."""
+    pattern = r"(?<![A-Za-z0-9_])" + re.escape(name) + r"(?![A-Za-z0-9_])"
+    return re.search(pattern, message, re.IGNORECASE) is not None
+
+
+def _describe(value) -> str:
+    name = type(value).__name__
+    if isinstance(value, np.ndarray):
+        return f"ndarray {value.dtype} {value.shape}"
+    if isinstance(value, (float, int, np.number)):
+        return f"{name} {value!r}"
+    text = repr(value)
+    return _short(text if len(text) < 100 else name, 100)
+
+
+class Judge:
+    """Runs one call and classifies it (the worker's view of a case)."""
+
+    def __init__(self, ng):
+        self.ng = ng
+
+    def error_outcome(self, exc, names, expect, forbid=None, error_types=None):
+        message = str(exc)
+        kind = type(exc).__name__
+        if error_types is not None:
+            clear = isinstance(exc, error_types)
+        else:
+            clear = isinstance(exc, self.ng.NodalGraphError)
+        if not clear:
+            return "leaked", f"{kind}: {_short(message)}"
+        if forbid and re.search(forbid, message, re.IGNORECASE):
+            return "leaked", f"misleading {kind}: {_short(message)}"
+        if names and not any(_named(n, message) for n in names):
+            return "leaked", f"{kind} naming none of {list(names)}: {_short(message)}"
+        if expect == "valid":
+            return "refused", f"{kind}: {_short(message)}"
+        return "error", f"{kind}: {_short(message)}"
+
+    def __call__(self, fn, names=(), expect="either", check=None, forbid=None, error_types=None):
+        """`expect`: "error" (no valid answer), "valid" (must return) or "either"."""
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                value = fn()
+            except Exception as exc:  # noqa: BLE001 - classifying every exception is the point
+                return self.error_outcome(exc, names, expect, forbid, error_types)
+            except SystemExit as exc:
+                return "leaked", f"SystemExit({exc.code!r}) from a library call"
+        if expect == "error":
+            return "wrong", f"accepted: returned {_describe(value)}"
+        if check is not None:
+            try:
+                problem = check(value, caught)
+            except Exception as exc:  # noqa: BLE001 - a result the check cannot even inspect
+                problem = f"result unusable: {type(exc).__name__}: {_short(exc)}"
+            if problem:
+                return "wrong", problem
+        return "valid", f"returned {_describe(value)}"
+
+
+def _close(a, b, rtol=1e-9, atol=0.0) -> bool:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return a.shape == b.shape and bool(np.all(np.abs(a - b) <= atol + rtol * np.abs(b)))
+
+
+# =============================================================================================
+# Base geometry, written here (independent of the library).
+
+
+def _icosahedron():
+    p = (1.0 + 5.0**0.5) / 2.0
+    v = np.array(
+        [
+            [-1, p, 0],
+            [1, p, 0],
+            [-1, -p, 0],
+            [1, -p, 0],
+            [0, -1, p],
+            [0, 1, p],
+            [0, -1, -p],
+            [0, 1, -p],
+            [p, 0, -1],
+            [p, 0, 1],
+            [-p, 0, -1],
+            [-p, 0, 1],
+        ],
+        dtype=float,
+    )
+    v /= np.linalg.norm(v, axis=1)[:, None]
+    f = [
+        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+    ]  # fmt: skip
+    return v, [list(x) for x in f]
+
+
+def _grid(n: int = 3):
+    """An n x n square grid of the unit square, two triangles a cell: an open disk."""
+    xs = np.linspace(0.0, 1.0, n + 1)
+    v = np.array([[x, y, 0.0] for y in xs for x in xs])
+    faces = []
+    for j in range(n):
+        for i in range(n):
+            a = j * (n + 1) + i
+            b, c, d = a + 1, a + n + 1, a + n + 2
+            faces += [[a, b, d], [a, d, c]]
+    return v, faces
+
+
+def _cube_quads():
+    v = np.array(
+        [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]],
+        dtype=float,
+    )
+    quads = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]]
+    return v, quads
+
+
+def _l_polygon(start: int):
+    """The L-shaped hexagon as one polygon, its corners rotated to start at corner `start`."""
+    corners = [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]
+    v = np.array([[x, y, 0.0] for x, y in corners])
+    order = [(start + i) % 6 for i in range(6)]
+    return v, [order]
+
+
+def _dart(start: int):
+    """A non-convex quad (reflex corner 3) and two triangles closing it to a disk."""
+    v = np.array([[0, 0, 0], [2, 1, 0], [0, 2, 0], [0.5, 1, 0], [3, 3, 0]], dtype=float)
+    quad = [(start + i) % 4 for i in range(4)]
+    return v, [quad, [1, 4, 2]]
+
+
+BASES = {
+    "ico": _icosahedron,
+    "grid": _grid,
+    "cube": _cube_quads,
+}
+
+
+def _fan(polys):
+    return [[p[0], p[i], p[i + 1]] for p in polys for i in range(1, len(p) - 1)]
+
+
+def _polygon_area(v, p) -> float:
+    pts = v[p]
+    total = np.zeros(3)
+    for i in range(len(p)):
+        total += np.cross(pts[i], pts[(i + 1) % len(p)])
+    return 0.5 * float(np.linalg.norm(total))
+
+
+# =============================================================================================
+# Writers of the subset of each format the audit uses.
+
+
+def _num(x: float) -> str:
+    return repr(float(x))
+
+
+def write_off(v, polys, style) -> bytes:
+    sep = "\t" if style.get("tabs") else " "
+    trail = "  " if style.get("trailing") else ""
+    lines = ["OFF"]
+    if style.get("comments"):
+        lines += ["# exported by the audit", "#"]
+    lines.append(f"{len(v)} {len(polys)} 0")
+    if style.get("blank"):
+        lines.append("")
+    lines += [sep.join(_num(x) for x in row) + trail for row in v]
+    if style.get("blank"):
+        lines.append("")
+    lines += [sep.join(str(x) for x in [len(p), *p]) + trail for p in polys]
+    if style.get("comments"):
+        lines.append("# end")
+    return _join(lines, style)
+
+
+def _join(lines, style) -> bytes:
+    newline = "\r\n" if style.get("crlf") else "\n"
+    return (newline.join(lines) + newline).encode()
+
+
+def write_obj(v, polys, style) -> bytes:
+    lines = []
+    if style.get("comments"):
+        lines += ["# exported by the audit", "mtllib audit.mtl"]
+    if style.get("groups"):
+        lines += ["o part", "g part"]
+    lines += ["v " + " ".join(_num(x) for x in row) for row in v]
+    corner = "{0}"
+    if style.get("normals"):
+        lines += ["vn 0.0 0.0 1.0"] * len(v)
+        corner = "{0}//{0}"
+    if style.get("texcoords"):
+        lines += ["vt 0.5 0.5"] * len(v)
+        corner = "{0}/{0}/{0}" if style.get("normals") else "{0}/{0}"
+    if style.get("groups"):
+        lines += ["usemtl default", "s off"]
+    n = len(v)
+    for p in polys:
+        ids = [i - n if style.get("negative") else i + 1 for i in p]
+        lines.append("f " + " ".join(corner.format(i) for i in ids))
+    if style.get("blank"):
+        lines.insert(len(lines) // 2, "")
+    return _join(lines, style)
+
+
+def _ply_header(fmt, nv, nf, style, vertex_type="double"):
+    lines = ["ply", f"format {fmt} 1.0"]
+    if style.get("comments"):
+        lines += ["comment exported by the audit", "obj_info audit"]
+    lines += [f"element vertex {nv}"] + [f"property {vertex_type} {c}" for c in "xyz"]
+    if style.get("extra_props"):
+        lines += [f"property float n{c}" for c in "xyz"]
+        lines += [f"property uchar {c}" for c in ("red", "green", "blue")]
+    lines += [f"element face {nf}", "property list uchar int vertex_indices"]
+    if style.get("extra_element"):
+        lines += ["element material 1", "property uchar kind"]
+    lines.append("end_header")
+    return lines
+
+
+def write_ply_ascii(v, polys, style) -> bytes:
+    lines = _ply_header("ascii", len(v), len(polys), style)
+    extra = " 0.0 0.0 1.0 200 100 50" if style.get("extra_props") else ""
+    lines += [" ".join(_num(x) for x in row) + extra for row in v]
+    lines += [" ".join(str(x) for x in [len(p), *p]) for p in polys]
+    if style.get("extra_element"):
+        lines.append("7")
+    return _join(lines, style)
+
+
+def write_ply_binary(v, polys, style, big: bool) -> bytes:
+    fmt = "binary_big_endian" if big else "binary_little_endian"
+    single = bool(style.get("float32"))
+    header = _ply_header(fmt, len(v), len(polys), style, "float" if single else "double")
+    order = ">" if big else "<"
+    body = bytearray()
+    for row in v:
+        body += struct.pack(order + ("3f" if single else "3d"), *row)
+        if style.get("extra_props"):
+            body += struct.pack(order + "3f3B", 0.0, 0.0, 1.0, 200, 100, 50)
+    for p in polys:
+        body += struct.pack(order + "B" + "i" * len(p), len(p), *p)
+    if style.get("extra_element"):
+        body += struct.pack("B", 7)
+    return ("\n".join(header) + "\n").encode() + bytes(body)
+
+
+def write_stl_ascii(v, polys, style) -> bytes:
+    lines = ["solid audit" if style.get("comments") else "solid"]
+    for tri in _fan(polys):
+        lines += ["facet normal 0 0 0", "  outer loop"]
+        lines += ["    vertex " + " ".join(_num(x) for x in v[i]) for i in tri]
+        lines += ["  endloop", "endfacet"]
+    lines.append("endsolid audit" if style.get("comments") else "endsolid")
+    return _join(lines, style)
+
+
+def write_stl_binary(v, polys, style) -> bytes:
+    tris = _fan(polys)
+    data = bytearray(b"binary STL written by the audit".ljust(80, b" "))
+    data += struct.pack("<I", len(tris))
+    for tri in tris:
+        data += struct.pack("<3f", 0.0, 0.0, 0.0)
+        for i in tri:
+            data += struct.pack("<3f", *v[i])
+        data += struct.pack("<H", 0)
+    return bytes(data)
+
+
+FORMATS = {
+    "off": (".off", write_off),
+    "obj": (".obj", write_obj),
+    "ply_ascii": (".ply", write_ply_ascii),
+    "ply_le": (".ply", lambda v, p, s: write_ply_binary(v, p, s, big=False)),
+    "ply_be": (".ply", lambda v, p, s: write_ply_binary(v, p, s, big=True)),
+    "stl_ascii": (".stl", write_stl_ascii),
+    "stl_bin": (".stl", write_stl_binary),
+}
+TEXT_FORMATS = ("off", "obj", "ply_ascii", "stl_ascii")
+
+# =============================================================================================
+# Strict reference readers of that subset. Each returns (vertices, polygons, lenient) or raises
+# _RefError; `lenient` marks files a strict reader may refuse and a lenient one may read (then
+# either a clear error or exactly the lenient reading is right).
+
+
+class _RefError(Exception):
+    pass
+
+
+_FLOAT = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+_INT = re.compile(r"[+-]?\d+")
+
+
+def _float(token) -> float:
+    if not _FLOAT.fullmatch(token):
+        raise _RefError(f"not a number: {token!r}")
+    return float(token)
+
+
+def _int(token) -> int:
+    if not _INT.fullmatch(token):
+        raise _RefError(f"not an integer: {token!r}")
+    return int(token)
+
+
+def _text_lines(data: bytes):
+    text = data.decode("utf-8", errors="surrogateescape")
+    lenient = "\r" in text.replace("\r\n", "")
+    return text.splitlines(), lenient
+
+
+def _ref_off(data: bytes):
+    raw, lenient = _text_lines(data)
+    rows = [line.split("#", 1)[0].split() for line in raw]
+    rows = [r for r in rows if r]
+    if not rows or rows[0][0] != "OFF":
+        raise _RefError("no OFF keyword")
+    counts = rows[0][1:] or (rows[1] if len(rows) > 1 else [])
+    body = rows[1:] if rows[0][1:] else rows[2:]
+    if len(counts) != 3:
+        raise _RefError("counts")
+    nv, nf, _ = (_int(t) for t in counts)
+    if nv < 0 or nf < 0 or len(body) != nv + nf:
+        raise _RefError(f"{len(body)} records for {nv} + {nf}")
+    v = []
+    for r in body[:nv]:
+        if len(r) < 3:
+            raise _RefError("short vertex")
+        if len(r) > 3:
+            lenient = True
+        v.append([_float(t) for t in r[:3]])
+    polys = []
+    for r in body[nv:]:
+        c = _int(r[0])
+        if c < 3 or len(r) < c + 1:
+            raise _RefError("short face")
+        if len(r) > c + 1:
+            [_int(t) for t in r[c + 1 :]]  # colours: integers (or floats) after the indices
+        p = [_int(t) for t in r[1 : c + 1]]
+        if min(p) < 0 or max(p) >= nv:
+            raise _RefError("index out of range")
+        polys.append(p)
+    return np.array(v, dtype=float).reshape(-1, 3), polys, lenient
+
+
+_OBJ_IGNORED = {"vn", "vt", "o", "g", "s", "usemtl", "mtllib", "l", "vp"}
+
+
+def _ref_obj(data: bytes):
+    raw, lenient = _text_lines(data)
+    v, polys = [], []
+    for line in raw:
+        r = line.split("#", 1)[0].split()
+        if not r:
+            continue
+        key = r[0]
+        if key == "v":
+            if len(r) < 4:
+                raise _RefError("short vertex")
+            if len(r) > 4:
+                lenient = True
+            v.append([_float(t) for t in r[1:4]])
+        elif key == "f":
+            if len(r) < 4:
+                raise _RefError("short face")
+            p = []
+            for corner in r[1:]:
+                parts = corner.split("/")
+                if len(parts) > 3 or (len(parts) > 1 and parts[0] == ""):
+                    raise _RefError("bad corner")
+                i = _int(parts[0])
+                if i == 0:
+                    raise _RefError("index 0")
+                j = i - 1 if i > 0 else len(v) + i
+                if j < 0:
+                    raise _RefError("relative index before the first vertex")
+                if j >= len(v):
+                    lenient = True  # refers to a vertex defined later: readers differ
+                p.append(j)
+            polys.append(p)
+        elif key not in _OBJ_IGNORED:
+            lenient = True  # an unknown statement: readers skip it or refuse it
+    if not polys:
+        raise _RefError("no faces")
+    if max(max(p) for p in polys) >= len(v):
+        raise _RefError("index out of range")
+    return np.array(v, dtype=float).reshape(-1, 3), polys, lenient
+
+
+_PLY_TYPES = {
+    "char": "b",
+    "int8": "b",
+    "uchar": "B",
+    "uint8": "B",
+    "short": "h",
+    "int16": "h",
+    "ushort": "H",
+    "uint16": "H",
+    "int": "i",
+    "int32": "i",
+    "uint": "I",
+    "uint32": "I",
+    "float": "f",
+    "float32": "f",
+    "double": "d",
+    "float64": "d",
+}
+
+
+def _ref_ply_header(data: bytes):
+    end = data.find(b"end_header")
+    if end < 0:
+        raise _RefError("no end_header")
+    stop = data.find(b"\n", end)
+    if stop < 0:
+        raise _RefError("header not terminated")
+    head = data[:end].decode("ascii", errors="replace").replace("\r\n", "\n").split("\n")
+    if data[end + 10 : stop].strip(b"\r"):
+        raise _RefError("junk after end_header")
+    if head[0].strip() != "ply":
+        raise _RefError("no ply magic")
+    fmt, elements = None, []
+    for line in head[1:]:
+        t = line.split()
+        if not t or t[0] in ("comment", "obj_info"):
+            continue
+        if t[0] == "format":
+            if len(t) != 3 or t[2] != "1.0":
+                raise _RefError("format")
+            fmt = t[1]
+        elif t[0] == "element":
+            if len(t) != 3:
+                raise _RefError("element")
+            count = _int(t[2])
+            if count < 0:
+                raise _RefError("negative count")
+            elements.append((t[1], count, []))
+        elif t[0] == "property":
+            if not elements:
+                raise _RefError("property before element")
+            if len(t) == 3 and t[1] in _PLY_TYPES:
+                elements[-1][2].append((t[2], None, _PLY_TYPES[t[1]]))
+            elif len(t) == 5 and t[1] == "list" and t[2] in _PLY_TYPES and t[3] in _PLY_TYPES:
+                elements[-1][2].append((t[4], _PLY_TYPES[t[2]], _PLY_TYPES[t[3]]))
+            else:
+                raise _RefError("property")
+        else:
+            raise _RefError(f"header line {line!r}")
+    if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
+        raise _RefError("format")
+    return fmt, elements, stop + 1
+
+
+def _ply_mesh(records):
+    if "vertex" not in records or "face" not in records:
+        raise _RefError("no vertex or face element")
+    vert = records["vertex"]
+    if not all(c in vert for c in "xyz"):
+        raise _RefError("no x y z")
+    v = np.column_stack([np.asarray(vert[c], dtype=float) for c in "xyz"]).reshape(-1, 3)
+    face = records["face"]
+    key = "vertex_indices" if "vertex_indices" in face else "vertex_index"
+    if key not in face:
+        raise _RefError("no vertex_indices")
+    polys = [list(map(int, p)) for p in face[key]]
+    for p in polys:
+        if len(p) < 3:
+            raise _RefError("short face")
+        if min(p) < 0 or max(p) >= len(v):
+            raise _RefError("index out of range")
+    return v, polys
+
+
+def _ref_ply(data: bytes):
+    fmt, elements, start = _ref_ply_header(data)
+    records, lenient = {}, False
+    if fmt == "ascii":
+        raw, lenient = _text_lines(data[start:])
+        if any(not line.strip() for line in raw):
+            lenient = True
+        rows = [line.split() for line in raw if line.strip()]
+        at = 0
+        for name, count, props in elements:
+            columns = {p[0]: [] for p in props}
+            for _ in range(count):
+                if at >= len(rows):
+                    raise _RefError("missing records")
+                row, pos = rows[at], 0
+                at += 1
+                for pname, count_type, item_type in props:
+                    conv = _float if item_type in "fd" else _int
+                    if pos >= len(row):
+                        raise _RefError("short record")
+                    if count_type is None:
+                        columns[pname].append(conv(row[pos]))
+                        pos += 1
+                    else:
+                        c = _int(row[pos])
+                        if c < 0 or pos + 1 + c > len(row):
+                            raise _RefError("short list")
+                        columns[pname].append([conv(x) for x in row[pos + 1 : pos + 1 + c]])
+                        pos += 1 + c
+                if pos != len(row):
+                    raise _RefError("long record")
+            records[name] = columns
+        if at != len(rows):
+            raise _RefError("records after the last element")
+    else:
+        order = ">" if fmt == "binary_big_endian" else "<"
+        at = start
+        for name, count, props in elements:
+            columns = {p[0]: [] for p in props}
+            for _ in range(count):
+                for pname, count_type, item_type in props:
+                    if count_type is None:
+                        size = struct.calcsize(item_type)
+                        if at + size > len(data):
+                            raise _RefError("truncated")
+                        columns[pname].append(struct.unpack_from(order + item_type, data, at)[0])
+                        at += size
+                    else:
+                        size = struct.calcsize(count_type)
+                        if at + size > len(data):
+                            raise _RefError("truncated")
+                        c = struct.unpack_from(order + count_type, data, at)[0]
+                        at += size
+                        size = struct.calcsize(item_type) * c
+                        if c < 0 or at + size > len(data):
+                            raise _RefError("truncated list")
+                        columns[pname].append(
+                            list(struct.unpack_from(order + item_type * c, data, at))
+                        )
+                        at += size
+            records[name] = columns
+        if at != len(data):
+            raise _RefError(f"{len(data) - at} bytes after the last element")
+    v, polys = _ply_mesh(records)
+    return v, polys, lenient
+
+
+def _ref_stl_ascii(data: bytes):
+    raw, lenient = _text_lines(data)
+    rows = [line.split() for line in raw if line.strip()]
+    if any(r[0].startswith("#") for r in rows):
+        lenient = True  # not STL, but a reader that skips such lines reads the same facets
+        rows = [r for r in rows if not r[0].startswith("#")]
+    if not rows or rows[0][0] != "solid":
+        raise _RefError("no solid")
+    at, corners = 1, []
+    while at < len(rows) and rows[at][0] == "facet":
+        block = rows[at : at + 7]
+        if len(block) < 7:
+            raise _RefError("truncated facet")
+        f, o, a, b, c, el, ef = block
+        if len(f) != 5 or f[1] != "normal" or o != ["outer", "loop"]:
+            raise _RefError("facet header")
+        [_float(t) for t in f[2:]]
+        for vert in (a, b, c):
+            if len(vert) != 4 or vert[0] != "vertex":
+                raise _RefError("vertex line")
+            corners.append([_float(t) for t in vert[1:]])
+        if el != ["endloop"] or ef != ["endfacet"]:
+            raise _RefError("facet end")
+        at += 7
+    if at == len(rows):
+        lenient = True  # no endsolid
+    elif rows[at][0] != "endsolid" or at + 1 != len(rows):
+        raise _RefError("after the facets")
+    if not corners:
+        raise _RefError("no facets")
+    v = np.array(corners, dtype=float)
+    return v, [[3 * i, 3 * i + 1, 3 * i + 2] for i in range(len(v) // 3)], lenient
+
+
+def _ref_stl_binary(data: bytes):
+    if len(data) < 84:
+        raise _RefError("short")
+    if data[:5] == b"solid":
+        raise _RefError("ambiguous: binary STL header starting with 'solid'")
+    n = struct.unpack_from("<I", data, 80)[0]
+    if len(data) != 84 + 50 * n:
+        raise _RefError("size disagrees with the count")
+    corners = []
+    for i in range(n):
+        values = struct.unpack_from("<12f", data, 84 + 50 * i)
+        corners += [values[3:6], values[6:9], values[9:12]]
+    if not corners:
+        raise _RefError("no facets")
+    v = np.array(corners, dtype=float)
+    return v, [[3 * i, 3 * i + 1, 3 * i + 2] for i in range(n)], False
+
+
+REF_READERS = {
+    "off": _ref_off,
+    "obj": _ref_obj,
+    "ply_ascii": _ref_ply,
+    "ply_le": _ref_ply,
+    "ply_be": _ref_ply,
+    "stl_ascii": _ref_stl_ascii,
+    "stl_bin": _ref_stl_binary,
+}
+
+
+def _ref_repair(v, f):
+    """Merge equal positions (first kept, order kept), drop duplicate faces, unused vertices."""
+    v = np.asarray(v, dtype=float)
+    f = np.asarray(f, dtype=np.int64)
+    _, first, inverse = np.unique(v, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.ravel()
+    keep = np.sort(first)
+    rank = np.full(v.shape[0], -1)
+    rank[keep] = np.arange(keep.size)
+    f = rank[first[inverse]][f]
+    v = v[keep]
+    good = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])
+    f = f[good]
+    _, first_face = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
+    f = f[np.sort(first_face)]
+    used = np.zeros(v.shape[0], dtype=bool)
+    used[f.ravel()] = True
+    new = np.cumsum(used) - 1
+    return v[used], new[f]
+
+
+# =============================================================================================
+# Files: generation of the parameters (parent) and of the bytes and expectations (worker).
+
+STYLES = {
+    "off": ["comments", "blank", "crlf", "tabs", "trailing"],
+    "obj": ["comments", "groups", "normals", "texcoords", "negative", "blank", "crlf"],
+    "ply_ascii": ["comments", "extra_props", "extra_element", "crlf"],
+    "ply_le": ["comments", "extra_props", "extra_element", "float32"],
+    "ply_be": ["comments", "extra_props", "float32"],
+    "stl_ascii": ["comments", "crlf"],
+    "stl_bin": [],
+}
+
+TEXT_OPS = [
+    "truncate",
+    "delete_line",
+    "duplicate_line",
+    "swap_lines",
+    "append_line",
+    "insert_blank",
+    "insert_comment",
+    "token_replace",
+    "token_replace",
+    "count_pm1",
+    "face_short",
+    "face_count_disagree",
+    "byte_flip",
+    "random_text",
+]
+BINARY_OPS = ["truncate", "truncate", "byte_flip", "byte_flip", "append_bytes", "count_pm1"]
+MODEL_OPS = ["unreferenced", "duplicate_face", "missing_face", "nonconvex", "dart"]
+
+_TOKENS = [
+    "0.5",
+    "-1e-3",
+    "1e5",
+    "+2",
+    ".25",
+    "abc",
+    "1.2.3",
+    "nan",
+    "inf",
+    "-inf",
+    "1e999",
+    "-1",
+    "0",
+    "99999999999999999999",
+    "2.5",
+    "",
+    "3 3",
+    "0x10",
+    "1_0",
+    "١",
+    "NaN",
+]
+
+
+def gen_files(rng, count):
+    cases = []
+    formats = list(FORMATS)
+    special = _special_file_cases()
+    for name, params in special:
+        cases.append(("special file: " + name, name, "special_file", params, 10.0))
+    while len(cases) < count:
+        fmt = formats[int(rng.integers(len(formats)))]
+        base = ["ico", "grid", "cube"][int(rng.integers(3))]
+        if fmt.startswith("stl") and base == "cube":
+            base = "ico"
+        style = {s: True for s in STYLES[fmt] if rng.random() < 0.3}
+        roll = rng.random()
+        if roll < 0.18:
+            op, group = "none", f"{fmt}: valid file ({', '.join(sorted(style)) or 'plain'})"
+        elif roll < 0.33:
+            op = MODEL_OPS[int(rng.integers(len(MODEL_OPS)))]
+            if op in ("nonconvex", "dart") and fmt.startswith("stl"):
+                op = "unreferenced"
+            group = f"{fmt}: {op.replace('_', ' ')}"
+        else:
+            ops = TEXT_OPS if fmt in TEXT_FORMATS else BINARY_OPS
+            op = ops[int(rng.integers(len(ops)))]
+            group = f"{fmt}: {op.replace('_', ' ')}"
+        params = {
+            "fmt": fmt,
+            "base": base,
+            "style": style,
+            "op": op,
+            "seed": int(rng.integers(2**31)),
+            "gz": bool(rng.random() < 0.12),
+            "repair": bool(op in ("unreferenced", "duplicate_face") and rng.random() < 0.4),
+        }
+        summary = f"{fmt} {base} {op}" + (" .gz" if params["gz"] else "")
+        summary += " repair=True" if params["repair"] else ""
+        summary += f" seed={params['seed']}"
+        cases.append((group, summary, "file", params, 20.0))
+    return cases[:count] if len(cases) > count else cases
+
+
+def _special_file_cases():
+    names = [
+        "dev_null",
+        "dev_null_symlink.off",
+        "fifo.off",
+        "directory.off",
+        "empty.off",
+        "whitespace.off",
+        "missing.off",
+        "no_suffix",
+        "points.xyz",
+        "notes.txt",
+        "upper.OFF",
+        "gzip_inside.off",
+        "utf16_inside.off",
+        "utf8_bom.off",
+        "not_gzip.off.gz",
+        "double.off.gz.gz",
+        "truncated_gzip.off.gz",
+        "empty_gzip.off.gz",
+        "nul_bytes.off",
+        "long_line.off",
+        "bytes_path.off",
+        "int_path",
+        "none_path",
+        "pathlib.off",
+        "repair_string.off",
+        "repair_int.off",
+        "repair_none.off",
+        "symlink_loop.off",
+        "unicode_näme.off",
+        "under_a_file.off",
+        "gzip_inside.obj",
+        "utf16_inside.ply",
+        "latin1_comment.obj",
+    ]
+    return [(n, {"name": n}) for n in names]
+
+
+def _apply_model_op(op, v, polys, rng):
+    v = np.array(v, dtype=float)
+    polys = [list(p) for p in polys]
+    if op == "unreferenced":
+        k = int(rng.integers(v.shape[0] + 1))
+        v = np.insert(v, k, [[7.0, 7.0, 7.0]], axis=0)
+        polys = [[i + (i >= k) for i in p] for p in polys]
+    elif op == "duplicate_face":
+        j = int(rng.integers(len(polys)))
+        copy = polys[j][::-1] if rng.random() < 0.5 else polys[j][1:] + polys[j][:1]
+        polys.insert(int(rng.integers(len(polys) + 1)), copy)
+    elif op == "missing_face":
+        polys.pop(int(rng.integers(len(polys))))
+    elif op == "nonconvex":
+        v, polys = _l_polygon(int(rng.integers(6)))
+    elif op == "dart":
+        v, polys = _dart(int(rng.integers(4)))
+    return v, polys
+
+
+def _split_lines(data: bytes):
+    text = data.decode("utf-8", errors="surrogateescape")
+    newline = "\r\n" if "\r\n" in text else "\n"
+    lines = text.split(newline)
+    if lines and lines[-1] == "":
+        lines.pop()
+    return lines, newline
+
+
+def _join_lines(lines, newline) -> bytes:
+    return (newline.join(lines) + newline).encode("utf-8", errors="surrogateescape")
+
+
+_KEYWORDS = {"v", "f", "vn", "vt", "facet", "normal", "outer", "loop", "vertex", "endloop"}
+
+
+def _is_face_line(tokens) -> bool:
+    return len(tokens) >= 4 and all(_INT.fullmatch(t) for t in tokens) and tokens[0] in "34"
+
+
+def _apply_text_op(op, data, fmt, rng):
+    lines, newline = _split_lines(data)
+    pick = lambda n: int(rng.integers(n))  # noqa: E731
+    if op == "truncate":
+        return data[: pick(len(data))]
+    if op == "byte_flip":
+        out = bytearray(data)
+        for _ in range(1 + pick(3)):
+            out[pick(len(out))] = pick(256)
+        return bytes(out)
+    if op == "random_text":
+        alphabet = list("0123456789 .-+eEfvn#\n\t") + ["OFF\n", "ply\n", "solid ", "facet "]
+        return "".join(alphabet[pick(len(alphabet))] for _ in range(50 + pick(800))).encode()
+    if op == "delete_line":
+        del lines[pick(len(lines))]
+    elif op == "duplicate_line":
+        i = pick(len(lines))
+        lines.insert(i, lines[i])
+    elif op == "swap_lines":
+        i, j = pick(len(lines)), pick(len(lines))
+        lines[i], lines[j] = lines[j], lines[i]
+    elif op == "append_line":
+        extra = {
+            "off": ["3 0 1 2", "0.0 0.0 0.0", "1 2 3"],
+            "obj": ["f 1 2 3", "v 0.0 0.0 0.0", "f 1 2"],
+            "ply_ascii": ["3 0 1 2", "0.0 0.0 0.0", "7"],
+            "stl_ascii": ["facet normal 0 0 0", "endsolid", "vertex 0 0 0"],
+        }[fmt]
+        lines.append(extra[pick(len(extra))] if rng.random() < 0.7 else lines[pick(len(lines))])
+    elif op == "insert_blank":
+        lines.insert(1 + pick(len(lines)), "")
+    elif op == "insert_comment":
+        comment = {"ply_ascii": "comment inserted", "stl_ascii": "# inserted"}.get(fmt, "# x")
+        lines.insert(1 + pick(len(lines)), comment)
+    elif op == "token_replace":
+        candidates = [i for i, line in enumerate(lines) if len(line.split()) > 1]
+        i = candidates[pick(len(candidates))]
+        tokens = lines[i].split()
+        positions = [k for k, t in enumerate(tokens) if t not in _KEYWORDS] or [0]
+        k = positions[pick(len(positions))]
+        tokens[k] = _TOKENS[pick(len(_TOKENS))]
+        lines[i] = " ".join(tokens)
+    elif op == "count_pm1":
+        delta = 1 if rng.random() < 0.5 else -1
+        if fmt == "off":
+            i = next(i for i, line in enumerate(lines) if len(line.split()) == 3 and i > 0)
+            tokens = lines[i].split()
+            which = pick(2)
+            tokens[which] = str(int(tokens[which]) + delta)
+            lines[i] = " ".join(tokens)
+        elif fmt == "ply_ascii":
+            ids = [i for i, line in enumerate(lines) if line.startswith("element ")]
+            i = ids[pick(len(ids))]
+            name, value = lines[i].rsplit(" ", 1)
+            lines[i] = f"{name} {int(value) + delta}"
+        elif fmt == "obj":
+            del lines[pick(len(lines))]
+        else:
+            lines.insert(len(lines) - 1, lines[1 + pick(len(lines) - 2)])
+    elif op in ("face_short", "face_count_disagree"):
+        if fmt == "obj":
+            ids = [i for i, line in enumerate(lines) if line.startswith("f ")]
+            i = ids[pick(len(ids))]
+            tokens = lines[i].split()
+            lines[i] = " ".join(tokens[:3] if op == "face_short" else tokens + tokens[1:2])
+        elif fmt == "stl_ascii":
+            ids = [i for i, line in enumerate(lines) if line.strip().startswith("vertex")]
+            del lines[ids[pick(len(ids))]]
+        else:
+            ids = [i for i, line in enumerate(lines) if _is_face_line(line.split())]
+            i = ids[pick(len(ids))]
+            tokens = lines[i].split()
+            if op == "face_short":
+                tokens = ["2", *tokens[1:3]] if rng.random() < 0.5 else tokens[:3]
+            else:
+                tokens = [str(int(tokens[0]) + (1 if rng.random() < 0.5 else -1)), *tokens[1:]]
+            lines[i] = " ".join(tokens)
+    return _join_lines(lines, newline)
+
+
+def _apply_binary_op(op, data, fmt, rng):
+    pick = lambda n: int(rng.integers(n))  # noqa: E731
+    if op == "truncate":
+        return data[: pick(len(data))]
+    if op == "byte_flip":
+        out = bytearray(data)
+        start = 84 if fmt == "stl_bin" else data.find(b"end_header") + 11
+        for _ in range(1 + pick(3)):
+            out[start + pick(len(out) - start)] = pick(256)
+        return bytes(out)
+    if op == "append_bytes":
+        return data + (
+            b"\n" if rng.random() < 0.3 else bytes(pick(256) for _ in range(1 + pick(60)))
+        )
+    delta = 1 if rng.random() < 0.5 else -1
+    if fmt == "stl_bin":
+        n = struct.unpack_from("<I", data, 80)[0]
+        return data[:80] + struct.pack("<I", max(n + delta, 0)) + data[84:]
+    end = data.find(b"end_header")
+    head = data[:end].decode().split("\n")
+    ids = [i for i, line in enumerate(head) if line.startswith("element ")]
+    i = ids[pick(len(ids))]
+    name, value = head[i].rsplit(" ", 1)
+    head[i] = f"{name} {int(value) + delta}"
+    return "\n".join(head).encode() + data[end:]
+
+
+def make_file(params):
+    """The bytes of a file case (uncompressed) and its format."""
+    rng = np.random.default_rng(params["seed"])
+    v, polys = BASES[params["base"]]()
+    fmt, op = params["fmt"], params["op"]
+    if op in MODEL_OPS:
+        v, polys = _apply_model_op(op, v, polys, rng)
+    data = FORMATS[fmt][1](v, polys, params["style"])
+    if op not in MODEL_OPS and op != "none":
+        if fmt in TEXT_FORMATS:
+            data = _apply_text_op(op, data, fmt, rng)
+        else:
+            data = _apply_binary_op(op, data, fmt, rng)
+    return data
+
+
+def file_expectation(ng, fmt, data, repair):
+    """What a strict reader makes of `data`: ("error", why) or (kind, vertices, faces, polys)."""
+    try:
+        v, polys, lenient = REF_READERS[fmt](data)
+    except (_RefError, ValueError, struct.error) as exc:
+        return {"expect": "error", "why": f"reference reader: {exc}"}
+    tris = np.array(_fan(polys), dtype=np.int64).reshape(-1, 3)
+    if tris.shape[0] == 0:
+        return {"expect": "error", "why": "reference reader: no faces"}
+    if repair:
+        if not np.isfinite(v).all():
+            return {"expect": "error", "why": "non-finite coordinates"}
+        v, tris = _ref_repair(v, tris)
+        polys = None if any(len(p) > 3 for p in polys) else [list(t) for t in tris]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ng.Mesh(v, tris)
+    except ng.MeshError as exc:
+        return {"expect": "error", "why": f"reference arrays are no valid mesh: {_short(exc, 80)}"}
+    return {"expect": "either" if lenient else "valid", "v": v, "f": tris, "polys": polys}
+
+
+def _mesh_check(ng, v, f, polys):
+    def check(mesh, caught):
+        if not isinstance(mesh, ng.Mesh):
+            return f"returned {type(mesh).__name__}, not a Mesh"
+        if mesh.vertices.shape != v.shape:
+            return f"{mesh.n_vertices} vertices loaded, the file has {v.shape[0]}"
+        if not np.array_equal(mesh.vertices, v):
+            bad = np.flatnonzero((mesh.vertices != v).any(axis=1))
+            return f"vertices differ from the file's at rows {bad[:5].tolist()}"
+        if polys is None or all(len(p) == 3 for p in polys):
+            if not np.array_equal(mesh.faces, f):
+                if mesh.faces.shape != f.shape:
+                    return f"{mesh.n_faces} faces loaded, the file has {f.shape[0]}"
+                bad = np.flatnonzero((mesh.faces != f).any(axis=1))
+                return f"faces differ from the file's at rows {bad[:5].tolist()}"
+            return None
+        want = sum(_polygon_area(v, p) for p in polys)
+        n_tris = sum(len(p) - 2 for p in polys)
+        if mesh.n_faces != n_tris or not math.isclose(mesh.area, want, rel_tol=1e-9):
+            warned = [w for w in caught if issubclass(w.category, ng.MeshWarning)]
+            if warned:
+                return None
+            return (
+                f"polygons triangulated into {mesh.n_faces} triangles of total area "
+                f"{mesh.area:.6g}, the polygons' area is {want:.6g} (overlapping triangles), "
+                "no warning"
+            )
+        return None
+
+    return check
+
+
+def run_file(ng, judge, params, work: Path):
+    data = make_file(params)
+    suffix = FORMATS[params["fmt"]][0]
+    path = work / f"case{suffix}"
+    blob = data
+    if params["gz"]:
+        path = path.with_name(path.name + ".gz")
+        blob = gzip.compress(data, mtime=0)
+    path.write_bytes(blob)
+    expected = file_expectation(ng, params["fmt"], data, params["repair"])
+    names = [path.name]
+    call = lambda: ng.load_mesh(path, repair=params["repair"])  # noqa: E731
+    if expected["expect"] == "error":
+        result, detail = judge(call, names, expect="error")
+        if result == "wrong":
+            detail += f" (strict reading: {expected['why']})"
+        return result, detail
+    check = _mesh_check(ng, expected["v"], expected["f"], expected["polys"])
+    return judge(call, names, expect=expected["expect"], check=check)
+
+
+def run_special_file(ng, judge, params, work: Path):
+    name = params["name"]
+    v, polys = _icosahedron()
+    valid = write_off(v, polys, {})
+    path = work / name
+    forbid = None
+    expect = "error"
+    check = None
+    arg = path
+    kwargs = {}
+    error_types = None
+    if name == "dev_null":
+        arg = Path("/dev/null")
+        forbid = "no such file"
+    elif name == "dev_null_symlink.off":
+        path.symlink_to("/dev/null")
+        forbid = "no such file"
+    elif name == "fifo.off":
+        os.mkfifo(path)
+        forbid = "no such file"
+    elif name == "directory.off":
+        path.mkdir()
+    elif name in ("empty.off",):
+        path.write_bytes(b"")
+    elif name == "whitespace.off":
+        path.write_bytes(b" \n\t\r\n  \n")
+    elif name == "missing.off":
+        pass
+    elif name in ("no_suffix", "points.xyz", "notes.txt"):
+        path.write_bytes(valid)
+    elif name == "upper.OFF":
+        path.write_bytes(valid)
+        expect = "valid"
+    elif name in ("gzip_inside.off", "gzip_inside.obj"):
+        body = valid if name.endswith(".off") else write_obj(v, polys, {})
+        path.write_bytes(gzip.compress(body, mtime=0))
+        expect, forbid = "either", "charset_normalizer|no module named"
+    elif name in ("utf16_inside.off", "utf16_inside.ply"):
+        body = valid if name.endswith(".off") else write_ply_ascii(v, polys, {})
+        path.write_bytes(body.decode().encode("utf-16"))
+        expect, forbid = "either", "charset_normalizer|no module named"
+    elif name == "utf8_bom.off":
+        path.write_bytes(b"\xef\xbb\xbf" + valid)
+        expect, forbid = "either", "charset_normalizer|no module named"
+    elif name == "latin1_comment.obj":
+        path.write_bytes(b"# caf\xe9 cr\xe8me\n" + write_obj(v, polys, {}))
+        expect, forbid = "valid", "charset_normalizer|no module named"
+    elif name == "not_gzip.off.gz":
+        path.write_bytes(valid)
+    elif name == "double.off.gz.gz":
+        path.write_bytes(gzip.compress(gzip.compress(valid, mtime=0), mtime=0))
+        expect = "either"
+    elif name == "truncated_gzip.off.gz":
+        path.write_bytes(gzip.compress(valid, mtime=0)[:40])
+    elif name == "empty_gzip.off.gz":
+        path.write_bytes(gzip.compress(b"", mtime=0))
+    elif name == "nul_bytes.off":
+        path.write_bytes(valid[:30] + b"\x00" * 20 + valid[30:])
+    elif name == "long_line.off":
+        path.write_bytes(b"OFF\n3 1 0\n" + b"1" * 2_000_000 + b" 0 0\n0 1 0\n0 0 1\n3 0 1 2\n")
+    elif name == "bytes_path.off":
+        path.write_bytes(valid)
+        arg, expect = os.fsencode(path), "either"
+    elif name == "int_path":
+        arg = 3
+    elif name == "none_path":
+        arg = None
+    elif name == "pathlib.off":
+        path.write_bytes(valid)
+        expect = "valid"
+    elif name in ("repair_string.off", "repair_int.off", "repair_none.off"):
+        path.write_bytes(valid)
+        kwargs = {"repair": {"repair_string.off": "yes", "repair_int.off": 1}.get(name)}
+    elif name == "symlink_loop.off":
+        path.symlink_to(path)
+    elif name == "unicode_näme.off":
+        path.write_bytes(valid)
+        expect = "valid"
+    elif name == "under_a_file.off":
+        (work / "plain").write_bytes(valid)
+        arg = work / "plain" / "x.off"
+    names = [Path(os.fsdecode(arg)).name] if isinstance(arg, (str, bytes, Path)) else ["path"]
+    if name.startswith("repair_"):
+        names = ["repair"]
+    if expect in ("valid", "either"):
+        check = _mesh_check(ng, v, np.array(polys), polys)
+    return judge(lambda: ng.load_mesh(arg, **kwargs), names, expect, check, forbid, error_types)
+
+
+# =============================================================================================
+# Values written as Python expressions, so that the report shows exactly what was passed.
+
+_EVAL_NAMES = {"np": np, "nan": math.nan, "inf": math.inf, "Path": Path}
+
+
+def value(expr: str):
+    """The value of one of the audit's own argument expressions."""
+    return eval(expr, dict(_EVAL_NAMES))  # noqa: S307 - the expressions are written in this file
+
+
+def _cycle(variants, rng, count):
+    """`count` (variant, seed) pairs: every variant once (shuffled), then at random."""
+    order = list(rng.permutation(len(variants)))
+    picks = [variants[i] for i in order]
+    while len(picks) < count:
+        picks.append(variants[int(rng.integers(len(variants)))])
+    return [(p, int(rng.integers(2**31))) for p in picks[:count]]
+
+
+# =============================================================================================
+# ng.Mesh arrays.
+
+MESH_VARIANTS = {
+    # name: expectation ("valid" = equal to the base mesh, "either", "error")
+    "plain": "valid",
+    "faces_str": "error",
+    "faces_object_int": "either",
+    "faces_object_none": "error",
+    "faces_ragged": "error",
+    "faces_complex": "error",
+    "faces_bool": "error",
+    "faces_float_integral": "either",
+    "faces_float_half": "error",
+    "faces_nan": "error",
+    "faces_inf": "error",
+    "faces_masked_some": "error",
+    "faces_masked_none": "either",
+    "vertices_masked_some": "error",
+    "faces_2**62": "error",
+    "faces_int64_max": "error",
+    "faces_uint64_max": "error",
+    "faces_1e20": "error",
+    "faces_-1": "error",
+    "faces_n": "error",
+    "faces_-n": "error",
+    "faces_uint8": "valid",
+    "faces_uint16": "valid",
+    "faces_int8": "valid",
+    "faces_uint64": "valid",
+    "faces_shape4": "error",
+    "faces_shape2": "error",
+    "faces_1d": "error",
+    "faces_3d": "error",
+    "faces_empty": "error",
+    "faces_scalar": "error",
+    "faces_none": "error",
+    "faces_dict": "error",
+    "vertices_shape2": "error",
+    "vertices_shape4": "error",
+    "vertices_1d": "error",
+    "vertices_3d": "error",
+    "vertices_empty": "error",
+    "vertices_scalar": "error",
+    "vertices_none": "error",
+    "vertices_str_numbers": "either",
+    "vertices_str_words": "error",
+    "vertices_object_mixed": "error",
+    "vertices_complex": "error",
+    "vertices_bool": "error",
+    "vertices_float16": "valid",
+    "vertices_float32": "valid",
+    "vertices_longdouble": "valid",
+    "vertices_int": "valid",
+    "vertices_nan": "error",
+    "vertices_inf": "error",
+    "vertices_-inf": "error",
+    "vertices_np_scalars": "valid",
+    "vertices_1e308": "either",
+    "dup_pair_same": "error",
+    "dup_pair_reversed": "error",
+    "dup_pair_rotated": "error",
+    "dup_in_mesh_same": "error",
+    "dup_in_mesh_reversed": "error",
+    "double_cover": "error",
+    "degenerate_face": "error",
+    "repeated_index": "error",
+    "unreferenced_vertex": "error",
+    "non_manifold_edge": "error",
+    "bowtie_vertex": "error",
+    "name_int": "either",
+    "name_none": "either",
+    "from_trimesh_none": "error",
+    "from_trimesh_valid": "valid",
+    "clean_option_string": "error",
+    "clean_faces_str": "error",
+    "clean_vertices_nan": "error",
+    "clean_duplicates": "valid",
+    "scale_1e80": "either",
+    "scale_1e-60": "either",
+    "scale_1e150": "either",
+    "scale_1e-150": "either",
+    "scale_1e200": "either",
+    "scale_1e-200": "either",
+    "scale_1e300": "either",
+    "scale_1e-300": "either",
+    "scale_1e6": "either",
+    "scale_1e-6": "either",
+    "offset_1e15": "either",
+    "offset_1e300": "either",
+}
+
+
+def gen_mesh_arrays(rng, count):
+    cases = []
+    for variant, seed in _cycle(list(MESH_VARIANTS), rng, count):
+        base = "grid" if rng.random() < 0.3 else "ico"
+        group = f"Mesh: {variant.replace('_', ' ')}"
+        params = {"variant": variant, "base": base, "seed": seed}
+        cases.append((group, f"{variant} on {base} seed={seed}", "mesh_array", params, 20.0))
+    return cases
+
+
+def _mesh_inputs(variant, v, f, rng):
+    """(callable building the mesh, names, expected vertices, expected faces)."""
+    import nodalgraph as ng
+
+    n = v.shape[0]
+    vv, ff = v.copy(), np.array(f, dtype=np.int64)
+    r, c = int(rng.integers(ff.shape[0])), int(rng.integers(3))
+    vr = int(rng.integers(n))
+    mk = lambda a, b, **kw: lambda: ng.Mesh(a, b, **kw)  # noqa: E731
+    names = ["faces", "face"] if variant.startswith("faces") else ["vertices", "vertex"]
+    if variant == "plain":
+        return mk(vv, ff), names, v, ff
+    if variant.startswith("faces_"):
+        kind = variant[6:]
+        faces = {
+            "str": lambda: ff.astype(str),
+            "object_int": lambda: ff.astype(object),
+            "complex": lambda: ff + 0j,
+            "bool": lambda: ff.astype(bool),
+            "float_integral": lambda: ff.astype(float),
+            "uint8": lambda: ff.astype(np.uint8),
+            "uint16": lambda: ff.astype(np.uint16),
+            "int8": lambda: ff.astype(np.int8),
+            "uint64": lambda: ff.astype(np.uint64),
+            "shape4": lambda: np.column_stack([ff, ff[:, :1]]),
+            "shape2": lambda: ff[:, :2],
+            "1d": lambda: ff.ravel(),
+            "3d": lambda: ff[None],
+            "empty": lambda: np.empty((0, 3), dtype=np.int64),
+            "scalar": lambda: np.int64(3),
+            "none": lambda: None,
+            "dict": lambda: {"faces": ff},
+        }
+        if kind in faces:
+            return mk(vv, faces[kind]()), names, v, ff
+        if kind == "object_none":
+            g = ff.astype(object)
+            g[r, c] = None
+            return mk(vv, g), names, v, ff
+        if kind == "ragged":
+            g = ff.tolist()
+            g[r] = g[r][:2]
+            return mk(vv, g), names, v, ff
+        if kind in ("float_half", "nan", "inf", "1e20"):
+            g = ff.astype(float)
+            g[r, c] = {"float_half": g[r, c] + 0.5, "nan": np.nan, "inf": np.inf, "1e20": 1e20}[
+                kind
+            ]
+            return mk(vv, g), names, v, ff
+        if kind in ("masked_some", "masked_none"):
+            mask = np.zeros(ff.shape, dtype=bool)
+            if kind == "masked_some":
+                mask[r, c] = True
+            return mk(vv, np.ma.array(ff, mask=mask)), names + ["mask", "masked"], v, ff
+        if kind in ("2**62", "int64_max", "-1", "n", "-n"):
+            g = ff.copy()
+            g[r, c] = {"2**62": 2**62, "int64_max": 2**63 - 1, "-1": -1, "n": n, "-n": -n}[kind]
+            return mk(vv, g), names, v, ff
+        if kind == "uint64_max":
+            g = ff.astype(np.uint64)
+            g[r, c] = np.uint64(2**64 - 1)
+            return mk(vv, g), names, v, ff
+    if variant == "vertices_masked_some":
+        mask = np.zeros(vv.shape, dtype=bool)
+        mask[vr, c] = True
+        return mk(np.ma.array(vv, mask=mask), ff), names + ["mask", "masked"], v, ff
+    if variant.startswith("vertices_"):
+        kind = variant[9:]
+        build = {
+            "shape2": lambda: vv[:, :2],
+            "shape4": lambda: np.column_stack([vv, vv[:, :1]]),
+            "1d": lambda: vv.ravel(),
+            "3d": lambda: vv[:, :, None],
+            "empty": lambda: np.empty((0, 3)),
+            "scalar": lambda: 1.0,
+            "none": lambda: None,
+            "str_numbers": lambda: np.array([[repr(x) for x in row] for row in vv]),
+            "str_words": lambda: np.full(vv.shape, "abc"),
+            "object_mixed": lambda: np.array([[1.0, "x", None]] * n, dtype=object),
+            "complex": lambda: vv + 1j,
+            "bool": lambda: vv > 0,
+            "np_scalars": lambda: [[np.float32(x) for x in row] for row in vv],
+        }
+        if kind in build:
+            want = vv
+            if kind == "np_scalars":
+                want = vv.astype(np.float32).astype(float)
+            return mk(build[kind](), ff), names, want, ff
+        if kind in ("float16", "float32", "longdouble"):
+            dtype = {"float16": np.float16, "float32": np.float32, "longdouble": np.longdouble}
+            arr = vv.astype(dtype[kind])
+            return mk(arr, ff), names, arr.astype(float), ff
+        if kind == "int":
+            arr = np.round(vv * 4).astype(np.int64)
+            return mk(arr, ff), names, arr.astype(float), ff
+        if kind in ("nan", "inf", "-inf", "1e308"):
+            arr = vv.copy()
+            arr[vr, c] = {"nan": np.nan, "inf": np.inf, "-inf": -np.inf, "1e308": 1e308}[kind]
+            return mk(arr, ff), names, arr, ff
+    tri = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    if variant.startswith("dup_pair"):
+        second = {"same": [0, 1, 2], "reversed": [0, 2, 1], "rotated": [1, 2, 0]}
+        g = np.array([[0, 1, 2], second[variant.split("_")[-1]]])
+        return mk(tri, g), ["faces", "duplicate", "duplicated"], tri, g
+    if variant.startswith("dup_in_mesh"):
+        extra = ff[r][::-1] if variant.endswith("reversed") else ff[r]
+        g = np.insert(ff, int(rng.integers(ff.shape[0])), extra, axis=0)
+        return mk(vv, g), ["faces", "duplicate", "duplicated"], v, g
+    if variant == "double_cover":
+        g = np.concatenate([ff, ff[:, ::-1]])
+        return mk(vv, g), ["faces", "duplicate", "duplicated"], v, g
+    if variant == "degenerate_face":
+        arr = vv.copy()
+        a, b, d = ff[r]
+        arr[d] = 0.5 * (arr[a] + arr[b])
+        return mk(arr, ff), ["faces", "area", "zero"], arr, ff
+    if variant == "repeated_index":
+        g = ff.copy()
+        g[r, 1] = g[r, 0]
+        return mk(vv, g), ["faces"], v, g
+    if variant == "unreferenced_vertex":
+        arr = np.vstack([vv, [[5.0, 5.0, 5.0]]])
+        return mk(arr, ff), ["vertices", "unreferenced", "used"], arr, ff
+    if variant == "non_manifold_edge":
+        arr = np.vstack([tri, [[0.3, 0.3, 1.0]], [[0.3, 0.3, -1.0]]])
+        g = np.array([[0, 1, 2], [0, 1, 3], [0, 1, 4]])
+        return mk(arr, g), ["edges", "edge", "manifold"], arr, g
+    if variant == "bowtie_vertex":
+        arr = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [-1, 0, 0], [-1, -1, 0]])
+        g = np.array([[0, 1, 2], [0, 3, 4]])
+        return mk(arr, g), ["vertices", "vertex", "manifold"], arr, g
+    if variant in ("name_int", "name_none"):
+        return mk(vv, ff, name=5 if variant == "name_int" else None), ["name"], v, ff
+    if variant == "from_trimesh_none":
+        return (lambda: ng.Mesh.from_trimesh(None)), ["mesh", "trimesh"], v, ff
+    if variant == "from_trimesh_valid":
+        import trimesh
+
+        tm = trimesh.Trimesh(vv, ff, process=False)
+        return (lambda: ng.Mesh.from_trimesh(tm)), ["mesh"], v, ff
+    if variant.startswith("clean_"):
+        if variant == "clean_option_string":
+            return (
+                (lambda: ng.clean_mesh(vv, ff, merge_duplicates="yes")),
+                ["merge_duplicates"],
+                v,
+                ff,
+            )
+        if variant == "clean_faces_str":
+            return (lambda: ng.clean_mesh(vv, ff.astype(str))), ["faces"], v, ff
+        if variant == "clean_vertices_nan":
+            arr = vv.copy()
+            arr[vr] = np.nan
+            return (lambda: ng.clean_mesh(arr, ff)), ["vertices", "coordinates"], v, ff
+        g = np.concatenate([ff, ff[:2, ::-1]])
+        return (lambda: ng.Mesh(*ng.clean_mesh(vv, g)[:2])), ["faces"], v, ff
+    if variant.startswith("scale_") or variant.startswith("offset_"):
+        s = float(variant.split("_")[1])
+        arr = vv * s if variant.startswith("scale_") else vv + s
+        return mk(arr, ff), ["vertices", "coordinates", "scale", "extent", "size"], arr, ff
+    raise KeyError(variant)
+
+
+def _mesh_invariants(mesh) -> str | None:
+    for name in ("face_areas", "face_normals"):
+        arr = getattr(mesh, name)
+        if not np.isfinite(arr).all():
+            return f"mesh.{name} has {int((~np.isfinite(arr)).sum())} NaN or infinite entries"
+    if not (mesh.face_areas > 0).all():
+        return f"mesh.face_areas has {int((mesh.face_areas <= 0).sum())} zero entries"
+    for name in ("area", "mean_edge_length", "bounding_radius"):
+        x = getattr(mesh, name)
+        if not (math.isfinite(x) and x > 0):
+            return f"mesh.{name} = {x!r}"
+    if not np.allclose(np.linalg.norm(mesh.face_normals, axis=1), 1.0, rtol=1e-9):
+        return "mesh.face_normals are not unit vectors"
+    return None
+
+
+def run_mesh_array(ng, judge, params, work):
+    rng = np.random.default_rng(params["seed"])
+    v, f = BASES[params["base"]]()
+    variant = params["variant"]
+    call, names, want_v, want_f = _mesh_inputs(variant, v, np.array(f), rng)
+    expect = MESH_VARIANTS[variant]
+
+    def check(mesh, caught):
+        if variant.startswith("clean_option") or variant in (
+            "clean_faces_str",
+            "clean_vertices_nan",
+        ):
+            return None
+        if not isinstance(mesh, ng.Mesh):
+            return f"returned {type(mesh).__name__}"
+        if variant.startswith(("scale_", "offset_")):
+            if not np.array_equal(mesh.vertices, want_v):
+                return "vertices changed"
+            return _mesh_invariants(mesh)
+        problem = _mesh_check(ng, np.asarray(want_v, dtype=float), np.asarray(want_f), None)(
+            mesh, caught
+        )
+        return problem or _mesh_invariants(mesh)
+
+    return judge(call, names, expect, check)
+
+
+# =============================================================================================
+# Shapes and size guards.
+
+SHAPE_CASES = [
+    # (expression, expectation, names, reference expression or None)
+    ("ng.icosphere(np.int64(2))", "valid", ["subdivisions"], "ng.icosphere(2)"),
+    ("ng.icosphere(np.uint8(2))", "valid", ["subdivisions"], "ng.icosphere(2)"),
+    ("ng.icosphere(np.int8(2))", "valid", ["subdivisions"], "ng.icosphere(2)"),
+    ("ng.icosphere(2.0)", "either", ["subdivisions"], "ng.icosphere(2)"),
+    ("ng.icosphere('2')", "error", ["subdivisions"], None),
+    ("ng.icosphere(True)", "error", ["subdivisions"], None),
+    ("ng.icosphere(-1)", "error", ["subdivisions"], None),
+    ("ng.icosphere(None)", "error", ["subdivisions"], None),
+    ("ng.icosphere(2.5)", "error", ["subdivisions"], None),
+    ("ng.icosphere(1, radius=0)", "error", ["radius"], None),
+    ("ng.icosphere(1, radius=-1)", "error", ["radius"], None),
+    ("ng.icosphere(1, radius=nan)", "error", ["radius"], None),
+    ("ng.icosphere(1, radius=inf)", "error", ["radius"], None),
+    ("ng.icosphere(1, radius=1e300)", "either", ["radius"], None),
+    ("ng.icosphere(1, radius=1e-300)", "either", ["radius"], None),
+    ("ng.icosphere(1, radius='1')", "error", ["radius"], None),
+    ("ng.icosphere(1, radius=np.float32(2))", "valid", ["radius"], "ng.icosphere(1, radius=2.0)"),
+    ("ng.icosphere(11)", "error", ["subdivisions"], None),
+    ("ng.icosphere(12)", "error", ["subdivisions"], None),
+    ("ng.icosphere(13)", "error", ["subdivisions"], None),
+    ("ng.icosphere(20)", "error", ["subdivisions"], None),
+    ("ng.icosphere(64)", "error", ["subdivisions"], None),
+    ("ng.icosphere(10**6)", "error", ["subdivisions"], None),
+    ("ng.icosphere(2**63)", "error", ["subdivisions"], None),
+    ("ng.icosphere(np.uint64(2**63))", "error", ["subdivisions"], None),
+    ("ng.rectangle(nx=10**5, ny=10**5)", "error", ["nx", "ny"], None),
+    ("ng.rectangle(nx=10**9, ny=1)", "error", ["nx"], None),
+    ("ng.rectangle(nx=np.int64(10**6), ny=10**6)", "error", ["nx", "ny"], None),
+    ("ng.rectangle(nx=np.int8(4), ny=np.uint8(5))", "valid", ["nx"], "ng.rectangle(nx=4, ny=5)"),
+    ("ng.rectangle(nx=0)", "error", ["nx"], None),
+    ("ng.rectangle(nx=-1)", "error", ["nx"], None),
+    ("ng.rectangle(nx=2.5)", "error", ["nx"], None),
+    ("ng.rectangle(nx=True)", "error", ["nx"], None),
+    ("ng.rectangle(a=0)", "error", ["a"], None),
+    ("ng.rectangle(a=nan)", "error", ["a"], None),
+    ("ng.rectangle(b=-2)", "error", ["b"], None),
+    ("ng.rectangle(a=np.float32(1), b=2)", "valid", ["a"], "ng.rectangle(a=1.0, b=2)"),
+    ("ng.rectangle(jitter=nan)", "error", ["jitter"], None),
+    ("ng.rectangle(jitter=5.0)", "error", ["jitter"], None),
+    ("ng.rectangle(jitter=-1)", "error", ["jitter"], None),
+    ("ng.rectangle(grading=2.0)", "error", ["grading"], None),
+    ("ng.rectangle(grading=nan)", "error", ["grading"], None),
+    ("ng.rectangle(diagonals='x')", "error", ["diagonals"], None),
+    ("ng.rectangle(diagonals=None)", "error", ["diagonals"], None),
+    ("ng.rectangle(random_state='x', jitter=0.1)", "error", ["random_state"], None),
+    ("ng.subdivide(ng.icosphere(1), 10**4)", "error", ["n"], None),
+    ("ng.subdivide(ng.icosphere(1), 10**6)", "error", ["n"], None),
+    (
+        "ng.subdivide(ng.icosphere(1), np.uint8(2))",
+        "valid",
+        ["n"],
+        "ng.subdivide(ng.icosphere(1), 2)",
+    ),
+    ("ng.subdivide(ng.icosphere(1), 0)", "error", ["n"], None),
+    ("ng.subdivide(ng.icosphere(1), -1)", "error", ["n"], None),
+    ("ng.subdivide(ng.icosphere(1), 2.0)", "either", ["n"], "ng.subdivide(ng.icosphere(1), 2)"),
+    ("ng.subdivide(ng.icosphere(1), True)", "error", ["n"], None),
+    ("ng.subdivide('mesh', 2)", "error", ["mesh"], None),
+    ("ng.synthetic_shape('biped', resolution=10**9)", "error", ["resolution"], None),
+    ("ng.synthetic_shape('biped', resolution=10**7)", "error", ["resolution"], None),
+    ("ng.synthetic_shape('biped', resolution=0)", "error", ["resolution"], None),
+    ("ng.synthetic_shape('biped', resolution=-5)", "error", ["resolution"], None),
+    ("ng.synthetic_shape('biped', resolution='x')", "error", ["resolution"], None),
+    ("ng.synthetic_shape('nope')", "error", ["class_name", "nope"], None),
+    ("ng.synthetic_shape(None)", "error", ["class_name"], None),
+    ("ng.synthetic_shape('torus', random_state='x')", "error", ["random_state"], None),
+    ("ng.synthetic_shape('torus', index=-1)", "error", ["index"], None),
+    ("ng.synthetic_shape('torus', index=1.5)", "error", ["index"], None),
+    ("ng.synthetic_collection(n_per_class=10**7)", "error", ["n_per_class"], None),
+    ("ng.synthetic_collection(n_per_class=0)", "error", ["n_per_class"], None),
+    ("ng.synthetic_collection(n_per_class=-1)", "error", ["n_per_class"], None),
+    ("ng.synthetic_collection(classes=['nope'])", "error", ["classes", "nope"], None),
+    ("ng.synthetic_collection(classes='torus')", "either", ["classes"], None),
+]
+
+
+def gen_shapes(rng, count):
+    cases = []
+    table = SHAPE_CASES
+    if count < len(table):
+        table = [table[i] for i in sorted(rng.choice(len(table), count, replace=False))]
+    for expr, expect, names, ref in table:
+        params = {"expr": expr, "expect": expect, "names": names, "ref": ref}
+        big = (
+            "10**" in expr or "2**63" in expr or any(f"({s})" in expr for s in (11, 12, 13, 20, 64))
+        )
+        params["memory"] = (2 << 30) if big else DEFAULT_MEMORY
+        group = f"shapes: {expr}"
+        cases.append((group, expr, "expr_case", params, 25.0 if big else 60.0))
+    return cases
+
+
+def run_expr_case(ng, judge, params, work):
+    names = dict(_EVAL_NAMES, ng=ng)
+    call = lambda: eval(params["expr"], names)  # noqa: E731, S307 - the audit's own expressions
+
+    def check(result, caught):
+        if params.get("ref"):
+            ref = eval(params["ref"], names)  # noqa: S307
+            if isinstance(ref, ng.Mesh):
+                if not (
+                    np.array_equal(result.vertices, ref.vertices)
+                    and np.array_equal(result.faces, ref.faces)
+                ):
+                    return f"differs from {params['ref']}"
+        if isinstance(result, ng.Mesh):
+            return _mesh_invariants(result)
+        return None
+
+    return judge(call, params["names"], params["expect"], check)
+
+
+# =============================================================================================
+# Shared objects of the workers (built once a worker; read-only cases build their own).
+
+_ENV: dict = {}
+
+KINDS = [
+    "graph",
+    "pinkall_polthier",
+    "desbrun",
+    "meyer",
+    "levy",
+    "levy_vallet",
+    "belkin",
+    "fem_linear",
+    "fem_linear_lumped",
+    "fem_quadratic",
+    "fem_cubic",
+    "fem_cubic_lumped",
+]
+#: Eigenvalues of the mesh scaled by s are those of the mesh times s**-p.
+SCALE_POWER = {k: (0 if k in ("graph", "pinkall_polthier") else 2) for k in KINDS}
+
+
+def env(ng):
+    """The objects the expressions of the table-driven cases refer to."""
+    if _ENV:
+        return _ENV
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        m1, m2, m3 = ng.icosphere(1), ng.icosphere(2), ng.icosphere(3)
+        r = ng.rectangle(1.0, 1.0, 6, 6)
+        o1, o2 = ng.laplacian(m1, "fem_linear"), ng.laplacian(m2, "fem_linear")
+        o3 = ng.laplacian(m3, "fem_linear")
+        oq = ng.laplacian(m1, "fem_quadratic")
+        s = ng.eigensolve(o2, 10)
+        sq = ng.eigensolve(oq, 10)
+        d = ng.nodal_domains(s, 4)
+        g = ng.nodal_segmentation(s, 4)
+        g1 = ng.nodal_segmentation(ng.eigensolve(o1, 6), 3)
+        labels_rng = np.random.default_rng(7)
+        a = labels_rng.integers(0, 4, m2.n_faces)
+        b = labels_rng.integers(0, 5, m2.n_faces)
+        functions = np.column_stack([m2.vertices[:, 0], m2.vertices[:, 1] - 0.2])
+    _ENV.update(
+        ng=ng,
+        np=np,
+        nan=math.nan,
+        inf=math.inf,
+        Path=Path,
+        M1=m1,
+        M2=m2,
+        M3=m3,
+        R=r,
+        O1=o1,
+        O2=o2,
+        O3=o3,
+        OQ=oq,
+        S=s,
+        SQ=sq,
+        D=d,
+        G=g,
+        G1=g1,
+        A=a,
+        B=b,
+        Wt=np.array(m2.face_areas),
+        F=functions,
+        R_=ng.studies.robustness,
+        P_=ng.studies.psb,
+        N_=ng.studies.nodal_counts,
+    )
+    return _ENV
+
+
+_REFS: dict = {}
+
+
+def dense_reference(key, k, names):
+    """The k lowest eigenvalues of an operator by dense LAPACK on its free DOFs.
+
+    `key` names the operator: an environment name ("O3") or ("laplacian", mesh name, kind).
+    """
+    import scipy.linalg
+
+    if (key, k) not in _REFS:
+        if isinstance(key, tuple):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                op = names["ng"].laplacian(names[key[1]], key[2])
+        else:
+            op = names[key]
+        free = op.free_dofs
+        a = op.stiffness[free][:, free].toarray()
+        b = op.mass[free][:, free].toarray()
+        _REFS[(key, k)] = scipy.linalg.eigh(a, b, eigvals_only=True, subset_by_index=(0, k - 1))
+    return _REFS[(key, k)]
+
+
+def _scaled_mesh(ng, mesh, s):
+    return ng.Mesh(mesh.vertices * s, mesh.faces, name=f"{mesh.name} scaled by {s:g}")
+
+
+# =============================================================================================
+# laplacian.
+
+
+def _operator_problem(op, ng) -> str | None:
+    import scipy.sparse as sp
+
+    if not isinstance(op, ng.Operator):
+        return f"returned {type(op).__name__}"
+    for name in ("stiffness", "mass"):
+        m = sp.csr_matrix(getattr(op, name))
+        if not np.isfinite(m.data).all():
+            return f"operator.{name} has {int((~np.isfinite(m.data)).sum())} NaN or inf entries"
+        scale = abs(m).max()
+        if abs(m - m.T).max() > 1e-10 * scale:
+            return f"operator.{name} is not symmetric"
+    if not (op.mass.diagonal() > 0).all():
+        return "operator.mass has a non-positive diagonal entry"
+    if op.kind not in ("levy", "levy_vallet"):
+        residual = np.abs(op.stiffness @ np.ones(op.n_dofs)).max()
+        if residual > 1e-8 * abs(op.stiffness).max():
+            return f"constants are not in the null space of the stiffness ({residual:.2e})"
+    return None
+
+
+def gen_laplacian(rng, count):
+    table = []
+    for kind in KINDS:
+        table.append((f"ng.laplacian(M1, {kind!r})", "valid", ["kind"], "operator", None))
+        expect = "error" if kind == "belkin" else "either"
+        table.append(
+            (
+                f"ng.laplacian(R, {kind!r}, boundary='dirichlet')",
+                expect,
+                ["kind", "boundary", "closed"],
+                "operator",
+                None,
+            )
+        )
+        table.append((f"ng.laplacian(M1, {kind!r}, foo=1)", "error", ["foo"], None, None))
+        if kind != "belkin":
+            table.append((f"ng.laplacian(M1, {kind!r}, t=0.1)", "error", ["t"], None, None))
+        for s in ("1e80", "1e-60", "1e150", "1e-150", "1e6", "2.0**-100"):
+            table.append(
+                (
+                    f"ng.laplacian(scaled(M1, {s}), {kind!r})",
+                    "either",
+                    ["mesh", "vertices", "scale", "coordinates", "extent", "size", "area"],
+                    "operator_scaled",
+                    (kind, s),
+                )
+            )
+    for expr in ("'x'", "None", "1", "'FEM_LINEAR'", "' fem_linear'", "['graph']"):
+        table.append((f"ng.laplacian(M1, {expr})", "error", ["kind"], None, None))
+    for expr in ("'x'", "None", "'Dirichlet'", "1", "''"):
+        table.append(
+            (f"ng.laplacian(R, 'fem_linear', boundary={expr})", "error", ["boundary"], None, None)
+        )
+    for expr, expect in [
+        ("1e300", "error"),
+        ("'x'", "error"),
+        ("-1", "error"),
+        ("nan", "error"),
+        ("inf", "error"),
+        ("0", "error"),
+        ("True", "error"),
+        ("1e-300", "either"),
+        ("np.float32(0.01)", "valid"),
+        ("0.01", "valid"),
+        ("None", "valid"),
+        ("10**400", "error"),
+        ("[0.1]", "error"),
+        ("np.array(0.01)", "either"),
+        ("1e6", "either"),
+        ("-0.0", "error"),
+    ]:
+        table.append((f"ng.laplacian(M1, 'belkin', t={expr})", expect, ["t"], "operator", None))
+    for expr, expect in [
+        ("0", "error"),
+        ("1", "error"),
+        ("2", "error"),
+        ("-1", "error"),
+        ("nan", "error"),
+        ("'x'", "error"),
+        ("1e-300", "either"),
+        ("0.5", "valid"),
+        ("True", "error"),
+    ]:
+        table.append(
+            (f"ng.laplacian(M1, 'belkin', cutoff={expr})", expect, ["cutoff"], "operator", None)
+        )
+    for expr in ("None", "'mesh'", "(M1.vertices, M1.faces)", "M1.to_trimesh()", "O1"):
+        table.append((f"ng.laplacian({expr}, 'fem_linear')", "error", ["mesh"], None, None))
+    table.append(("ng.operator_kinds()", "valid", [], None, None))
+    return _table_cases("laplacian", table, rng, count)
+
+
+def _table_cases(category, table, rng, count):
+    picks = (
+        table
+        if count >= len(table)
+        else [table[i] for i in sorted(rng.choice(len(table), count, replace=False))]
+    )
+    cases = []
+    for entry in picks:
+        expr, expect, names, check = entry[:4]
+        extra = entry[4] if len(entry) > 4 else None
+        params = {"expr": expr, "expect": expect, "names": names, "check": check, "extra": extra}
+        group = f"{category}: {_group_of(expr)}"
+        timeout = 90.0 if category in ("render", "studies") else 45.0
+        cases.append((group, expr, "env_expr", params, timeout))
+    return cases
+
+
+def _group_of(expr: str) -> str:
+    """A short name of what an expression exercises, for grouping findings."""
+    head = re.sub(r"scaled\(M\d, ([^)]*)\)", r"mesh scaled by \1", expr)
+    return _short(head, 90)
+
+
+# =============================================================================================
+# eigensolve.
+
+
+def gen_eigensolve(rng, count):
+    table = []
+    ks_valid = [
+        "3",
+        "np.int64(3)",
+        "np.uint8(3)",
+        "np.int8(3)",
+        "np.int16(3)",
+        "np.uint16(3)",
+        "np.uint32(3)",
+        "np.uint64(3)",
+        "np.int32(3)",
+    ]
+    ks_bad = [
+        "True",
+        "False",
+        "3.0",
+        "np.float64(3)",
+        "'3'",
+        "10**30",
+        "2**63",
+        "np.uint64(2**63)",
+        "-1",
+        "0",
+        "np.int8(-3)",
+        "None",
+        "[3]",
+        "np.array([3])",
+        "nan",
+        "3+0j",
+        "np.uint8(255)",
+        "np.uint64(2**64 - 1)",
+        "np.int64(-2**63)",
+    ]
+    solvers = ["'auto'", "'dense'", "'block'", "'arpack'", "'cholespy'", "'superlu'"]
+    for solver in solvers:
+        mesh = "O1" if solver in ("'auto'", "'dense'") else "O3"
+        for k in ks_valid:
+            table.append(
+                (
+                    f"ng.eigensolve({mesh}, {k}, solver={solver})",
+                    "valid",
+                    ["k"],
+                    "spectrum",
+                    (mesh, 3),
+                )
+            )
+        for k in ks_bad:
+            table.append(
+                (f"ng.eigensolve({mesh}, {k}, solver={solver})", "error", ["k"], None, None)
+            )
+        table.append(
+            (
+                f"ng.eigensolve({mesh}, np.array(3), solver={solver})",
+                "either",
+                ["k"],
+                "spectrum",
+                (mesh, 3),
+            )
+        )
+    for expr in ("'nope'", "None", "1", "'Block'"):
+        table.append((f"ng.eigensolve(O1, 3, solver={expr})", "error", ["solver"], None, None))
+    for expr in ("'nope'", "None", "1"):
+        table.append(
+            (
+                f"ng.eigensolve(O3, 3, solver='arpack', factorisation={expr})",
+                "error",
+                ["factorisation"],
+                None,
+                None,
+            )
+        )
+    sigmas = [
+        ("None", "valid"),
+        ("-0.01", "valid"),
+        ("-1.0", "valid"),
+        ("np.float32(-0.5)", "valid"),
+        ("'x'", "error"),
+        ("'-1'", "error"),
+        ("-1e300", "either"),
+        ("1e300", "error"),
+        ("nan", "error"),
+        ("inf", "error"),
+        ("-inf", "error"),
+        ("True", "error"),
+        ("[1.0]", "error"),
+        ("np.array([-1.0])", "error"),
+        ("1+1j", "error"),
+        ("0.0", "either"),
+        ("5.0", "either"),
+        ("-1e-300", "either"),
+        ("np.array(-0.5)", "either"),
+    ]
+    for solver in ("'block'", "'arpack'", "'auto'"):
+        for expr, expect in sigmas:
+            check = "spectrum" if expect != "error" else None
+            table.append(
+                (
+                    f"ng.eigensolve(O3, 6, sigma={expr}, solver={solver})",
+                    expect,
+                    ["sigma"],
+                    check,
+                    ("O3", 6),
+                )
+            )
+    tols = [
+        ("'x'", "error"),
+        ("-1", "error"),
+        ("nan", "error"),
+        ("inf", "error"),
+        ("-0.0", "valid"),
+        ("1e-12", "valid"),
+        ("1e300", "either"),
+        ("True", "error"),
+        ("None", "error"),
+        ("[0]", "error"),
+        ("np.float32(1e-10)", "valid"),
+    ]
+    for solver in ("'block'", "'arpack'", "'dense'"):
+        for expr, expect in tols:
+            loose = expr == "1e300"
+            check = ("spectrum_loose" if loose else "spectrum") if expect != "error" else None
+            op = "O1" if solver == "'dense'" else "O3"
+            table.append(
+                (
+                    f"ng.eigensolve({op}, 6, tol={expr}, solver={solver})",
+                    expect,
+                    ["tol"],
+                    check,
+                    (op, 6),
+                )
+            )
+    for expr, expect in [
+        ("0", "error"),
+        ("-1", "error"),
+        ("1.5", "error"),
+        ("'8'", "error"),
+        ("np.uint8(8)", "valid"),
+        ("10**9", "either"),
+        ("True", "error"),
+        ("1", "valid"),
+        ("np.int8(4)", "valid"),
+        ("2**63", "error"),
+        ("np.uint64(2**64 - 1)", "error"),
+    ]:
+        check = "spectrum" if expect != "error" else None
+        table.append(
+            (
+                f"ng.eigensolve(O3, 6, solver='block', block_size={expr})",
+                expect,
+                ["block_size"],
+                check,
+                ("O3", 6),
+            )
+        )
+    for solver in ("'block'", "'arpack'"):
+        for expr, expect in [
+            ("0", "error"),
+            ("-1", "error"),
+            ("1", "either"),
+            ("10**12", "either"),
+            ("np.int8(5)", "either"),
+            ("'10'", "error"),
+            ("1.5", "error"),
+            ("True", "error"),
+            ("np.uint8(200)", "either"),
+            ("2**63", "either"),
+        ]:
+            check = "spectrum" if expect != "error" else None
+            table.append(
+                (
+                    f"ng.eigensolve(O3, 6, solver={solver}, maxiter={expr})",
+                    expect,
+                    ["maxiter"],
+                    check,
+                    ("O3", 6),
+                )
+            )
+    for expr in ("None", "M1", "'op'", "S"):
+        table.append((f"ng.eigensolve({expr}, 3)", "error", ["operator"], None, None))
+    scaled_names = ["mesh", "vertices", "scale", "coordinates", "extent", "size", "area", "sigma"]
+    for op, k in (("O1", 3), ("O2", 6), ("O2", 20), ("O3", 6)):
+        for solver in ("'block'", "'arpack'", "'dense'", "'auto'"):
+            expr = f"ng.eigensolve({op}, {k}, solver={solver})"
+            table.append((expr, "valid", ["k", "solver"], "spectrum", (op, k)))
+    kinds = ("fem_linear", "desbrun", "graph", "fem_quadratic", "belkin", "levy_vallet", "meyer")
+    for kind in kinds:
+        for s in ("1e80", "1e-60", "1e40", "1e-40", "1e150", "1e-150", "1e6", "1e-6", "2.0**200"):
+            for solver in ("'auto'", "'dense'", "'block'", "'arpack'"):
+                iterative = solver in ("'block'", "'arpack'") and kind != "fem_quadratic"
+                mesh = "M3" if iterative else "M2"
+                op = f"ng.laplacian(scaled({mesh}, {s}), {kind!r})"
+                expr = f"ng.eigensolve({op}, 6, solver={solver})"
+                expect = "valid" if s in ("1e6", "1e-6") else "either"
+                table.append((expr, expect, scaled_names, "spectrum_scaled", (kind, s, mesh)))
+    return _table_cases("eigensolve", table, rng, count)
+
+
+# =============================================================================================
+# nodal_domains, nodal_set, nodal_segmentation and the rest of the nodal API.
+
+NODAL_VALUE_VARIANTS = {
+    "plain": "valid",
+    "negate": "valid",
+    "scale:1e-200": "valid",
+    "scale:1e-100": "valid",
+    "scale:1e100": "valid",
+    "scale:1e160": "valid",
+    "scale:1e200": "valid",
+    "scale:1e300": "valid",
+    "scale:1e-300": "valid",
+    "scale:2.0**-1000": "valid",
+    "scale:1e-8": "valid",
+    "nan": "error",
+    "inf": "error",
+    "-inf": "error",
+    "complex": "error",
+    "complex_zero_imag": "either",
+    "str": "error",
+    "str_numbers": "either",
+    "object": "either",
+    "object_none": "error",
+    "masked_some": "error",
+    "masked_none": "either",
+    "sparse": "error",
+    "zeros": "error",
+    "neg_zeros": "error",
+    "short": "error",
+    "long": "error",
+    "column": "either",
+    "row": "either",
+    "list": "valid",
+    "int_values": "valid",
+    "bool": "either",
+    "float32": "valid",
+    "float16": "valid",
+    "one_nonzero": "valid",
+    "huge_int": "valid",
+    "none": "error",
+    "scalar": "error",
+    "longdouble": "valid",
+}
+
+
+def gen_nodal(rng, count):
+    cases = []
+    funcs = ["nodal_domains", "nodal_set", "nodal_segmentation"]
+    # Eigenfunction indices.
+    index_variants = [
+        ("2", "valid"),
+        ("np.int64(3)", "valid"),
+        ("np.uint8(3)", "valid"),
+        ("np.int8(3)", "valid"),
+        ("np.uint64(3)", "valid"),
+        ("3.0", "error"),
+        ("'3'", "error"),
+        ("True", "error"),
+        ("0", "error"),
+        ("11", "error"),
+        ("-1", "error"),
+        ("10**20", "error"),
+        ("None", "error"),
+        ("[3]", "error"),
+        ("np.array(3)", "either"),
+        ("np.uint64(2**64 - 1)", "error"),
+        ("np.int8(-1)", "error"),
+        ("np.float64(3)", "error"),
+        ("np.array([3])", "error"),
+    ]
+    table = []
+    for func in funcs:
+        for source in ("spec", "spec_p2"):
+            for expr, expect in index_variants:
+                table.append(("index", func, source, expr, expect))
+        for source in ("mesh", "op", "grid"):
+            for variant, expect in NODAL_VALUE_VARIANTS.items():
+                table.append(("values", func, source, variant, expect))
+    for kind, func, source, variant, expect in table:
+        params = {
+            "kind": kind,
+            "func": func,
+            "source": source,
+            "variant": variant,
+            "expect": expect,
+            "seed": int(rng.integers(2**31)),
+        }
+        group = f"{func}({source}, {variant if kind == 'index' else 'values: ' + variant})"
+        cases.append((group, f"{group} seed={params['seed']}", "nodal_values", params, 30.0))
+    api = [
+        ("D.domain_at_face(np.uint8(3))", "valid", ["face"], None),
+        ("D.domain_at_face(3.0)", "error", ["face"], None),
+        ("D.domain_at_face(-1)", "error", ["face"], None),
+        ("D.domain_at_face(10**9)", "error", ["face"], None),
+        ("D.domain_at_face('3')", "error", ["face"], None),
+        ("D.domain_at_face(True)", "error", ["face"], None),
+        ("ng.compose_segmentation(S, [(4, 0), (5, 1)])", "valid", ["picks"], "segmentation"),
+        ("ng.compose_segmentation(S, [(4, 99)])", "error", ["picks", "domain", "k"], None),
+        ("ng.compose_segmentation(S, [(99, 0)])", "error", ["picks", "i", "index"], None),
+        ("ng.compose_segmentation(S, [(4.0, 0)])", "error", ["picks", "i", "index"], None),
+        ("ng.compose_segmentation(S, [('4', 0)])", "error", ["picks", "i", "index"], None),
+        ("ng.compose_segmentation(S, [(4, 0)], by='x')", "error", ["by"], None),
+        ("ng.compose_segmentation(S, [(4, 0)], rest='x')", "error", ["rest"], None),
+        ("ng.compose_segmentation(S, [(4,)])", "error", ["picks"], None),
+        ("ng.compose_segmentation(S, 'ab')", "error", ["picks"], None),
+        ("ng.compose_segmentation(S, None)", "error", ["picks"], None),
+        (
+            "ng.compose_segmentation(S, [(np.uint8(4), np.int8(0))])",
+            "valid",
+            ["picks"],
+            "segmentation",
+        ),
+        (
+            "ng.compose_segmentation(S, [(4, 10**6)], by='face')",
+            "error",
+            ["picks", "face", "k"],
+            None,
+        ),
+        ("ng.compose_segmentation(S, [(4, -1)], by='face')", "error", ["picks", "face", "k"], None),
+        ("ng.compose_segmentation(M1, [(4, 0)])", "error", ["spectrum"], None),
+        ("ng.compose_segmentation(S, [])", "either", ["picks"], "segmentation"),
+        ("ng.overlay_segmentations([])", "error", ["segmentations"], None),
+        ("ng.overlay_segmentations([G, 'x'])", "error", ["segmentations"], None),
+        ("ng.overlay_segmentations([G, G1])", "error", ["segmentations", "mesh"], None),
+        ("ng.overlay_segmentations([G, G])", "valid", ["segmentations"], "segmentation"),
+        ("ng.overlay_segmentations(G)", "error", ["segmentations"], None),
+        ("ng.overlay_segmentations([G], connected='yes')", "error", ["connected"], None),
+        ("ng.cut_along_nodal_lines(None)", "error", ["decomposition"], None),
+        ("ng.cut_along_nodal_lines(S)", "error", ["decomposition"], None),
+        ("ng.cut_along_nodal_lines(D)", "valid", [], None),
+        ("ng.courant_report(S, rtol=nan)", "error", ["rtol"], None),
+        ("ng.courant_report(S, rtol=-1)", "error", ["rtol"], None),
+        ("ng.courant_report(S, rtol='x')", "error", ["rtol"], None),
+        ("ng.courant_report(S, rtol=inf)", "error", ["rtol"], None),
+        ("ng.courant_report(S, rtol=True)", "error", ["rtol"], None),
+        ("ng.courant_report(S, rtol=np.float32(1e-6))", "valid", ["rtol"], None),
+        ("ng.courant_report(D)", "error", ["spectrum"], None),
+        (
+            "ng.Segmentation(M2, A.astype(float))",
+            "either",
+            ["face_labels", "labels"],
+            "segmentation",
+        ),
+        ("ng.Segmentation(M2, A + 0.5)", "error", ["face_labels", "labels"], None),
+        ("ng.Segmentation(M2, A - 3)", "error", ["face_labels", "labels"], None),
+        ("ng.Segmentation(M2, A[:-1])", "error", ["face_labels", "labels"], None),
+        (
+            "ng.Segmentation(M2, np.ma.array(A, mask=A == 0))",
+            "error",
+            ["face_labels", "labels", "mask", "masked"],
+            None,
+        ),
+        (
+            "ng.Segmentation(M2, A.astype(bool))",
+            "either",
+            ["face_labels", "labels"],
+            "segmentation",
+        ),
+        ("ng.Segmentation(M2, A.astype(str))", "error", ["face_labels", "labels"], None),
+        (
+            "ng.Segmentation(M2, A.astype(np.uint64) + np.uint64(2**63))",
+            "either",
+            ["face_labels", "labels"],
+            "segmentation",
+        ),
+        ("ng.Segmentation(M2, A, signs=[2])", "error", ["signs"], None),
+        ("ng.Segmentation(M2, A, signs='x')", "error", ["signs"], None),
+        ("ng.Segmentation(M2, A, signs=[1.5, 1, 1, 1])", "error", ["signs"], None),
+        ("ng.Segmentation('mesh', A)", "error", ["mesh"], None),
+        ("ng.write_ply(G, W / 'seg.ply')", "valid", ["path"], "file:seg.ply"),
+        ("ng.write_ply(G, '')", "error", ["path"], None),
+        ("ng.write_ply(G, W)", "error", ["path"], None),
+        ("ng.write_ply(G, W / 'plain' / 'x.ply')", "error", ["path", "plain"], None),
+        ("ng.write_ply(G, W / 'x.txt')", "error", ["path", "suffix"], None),
+        ("ng.write_ply(G, W / 'new' / 'x.ply', colors='nope')", "error", ["colors"], None),
+        ("ng.write_ply(None, W / 'x.ply')", "error", ["segmentation"], None),
+        ("ng.write_ply(G, 123)", "error", ["path"], None),
+        ("ng.write_ply(G, Path('/proc/audit/x.ply'))", "error", ["path", "audit"], None),
+    ]
+    api_cases = _table_cases("nodal", [(e, x, n, c, None) for e, x, n, c in api], rng, len(api))
+    for case in api_cases:
+        case[3]["env"] = "nodal"
+    cases += api_cases
+    if len(cases) > count:
+        keep = sorted(rng.choice(len(cases), count, replace=False))
+        cases = [cases[i] for i in keep]
+    return cases
+
+
+def _nodal_source(ng, source, seed):
+    e = env(ng)
+    rng = np.random.default_rng(seed)
+    if source in ("spec", "spec_p2"):
+        return (e["S"] if source == "spec" else e["SQ"]), None
+    if source == "mesh":
+        obj, pos = e["M2"], e["M2"].vertices
+    elif source == "grid":
+        obj, pos = e["R"], e["R"].vertices
+    else:
+        obj, pos = e["OQ"], e["OQ"].dof_positions
+    a, b, c = rng.normal(size=3)
+    values = a * pos[:, 0] + b * pos[:, 1] + c * pos[:, 2] ** 2 - 0.1 * c
+    return obj, values
+
+
+def _values_variant(variant, values, rng):
+    """(the values to pass, the float64 values they mean or None)."""
+    n = values.size
+    i = int(rng.integers(n))
+    if variant == "plain":
+        return values, values
+    if variant == "negate":
+        return -values, values
+    if variant.startswith("scale:"):
+        c = value(variant[6:])
+        return values * c, values
+    if variant in ("nan", "inf", "-inf"):
+        out = values.copy()
+        out[i] = float(variant)
+        return out, None
+    simple = {
+        "complex": lambda: values + 1j,
+        "complex_zero_imag": lambda: values + 0j,
+        "str": lambda: np.full(n, "abc"),
+        "str_numbers": lambda: np.array([repr(x) for x in values]),
+        "object": lambda: values.astype(object),
+        "sparse": lambda: __import__("scipy.sparse").sparse.csr_matrix(values[None]),
+        "zeros": lambda: np.zeros(n),
+        "neg_zeros": lambda: -np.zeros(n),
+        "short": lambda: values[:-1],
+        "long": lambda: np.append(values, 1.0),
+        "column": lambda: values[:, None],
+        "row": lambda: values[None, :],
+        "list": lambda: values.tolist(),
+        "none": lambda: None,
+        "scalar": lambda: 1.0,
+    }
+    if variant in simple:
+        return simple[variant](), values
+    if variant == "object_none":
+        out = values.astype(object)
+        out[i] = None
+        return out, None
+    if variant in ("masked_some", "masked_none"):
+        mask = np.zeros(n, dtype=bool)
+        if variant == "masked_some":
+            mask[i] = True
+        return np.ma.array(values, mask=mask), values
+    if variant == "int_values":
+        out = np.round(values * 10).astype(np.int64)
+        out[i] = 3
+        return out, out.astype(float)
+    if variant == "bool":
+        return values > 0, (values > 0).astype(float)
+    if variant in ("float32", "float16", "longdouble"):
+        dtype = {"float32": np.float32, "float16": np.float16, "longdouble": np.longdouble}[variant]
+        out = values.astype(dtype)
+        return out, out.astype(float)
+    if variant == "one_nonzero":
+        out = -np.ones(n)
+        out[i] = 1.0
+        return out, out
+    if variant == "huge_int":
+        out = np.round(values * 2**60).astype(np.int64)
+        return out, out.astype(float)
+    raise KeyError(variant)
+
+
+def _decomposition_problem(dec, values) -> str | None:
+    arrays = ("areas", "boundary_lengths", "nodal_boundary_lengths", "adjacency_lengths")
+    for name in arrays:
+        arr = np.asarray(getattr(dec, name), dtype=float)
+        if not np.isfinite(arr).all():
+            return f"decomposition.{name} has NaN or infinite entries"
+    if not math.isfinite(dec.nodal_area):
+        return f"decomposition.nodal_area = {dec.nodal_area!r}"
+    total = float(np.sum(dec.areas)) + dec.nodal_area
+    if not math.isclose(total, dec.pl_mesh.area, rel_tol=1e-9):
+        return f"domain areas sum to {total:.12g}, the surface has {dec.pl_mesh.area:.12g}"
+    labels = np.asarray(dec.dof_labels)
+    if values is not None:
+        on = labels >= 0
+        if not np.array_equal(on, values != 0):
+            return "dof_labels are -1 exactly where the values are not zero"
+        if not np.array_equal(np.sign(values[on]), dec.signs[labels[on]]):
+            return "the sign of a domain disagrees with the values in it"
+    return None
+
+
+def _compare_decompositions(a, b, signs=1) -> str | None:
+    for name in ("dof_labels", "face_labels", "pl_face_labels", "n_boundary_loops", "adjacency"):
+        if not np.array_equal(getattr(a, name), getattr(b, name)):
+            return f"{name} differ from the unscaled function's"
+    if not np.array_equal(a.signs, signs * b.signs):
+        return "signs differ from the unscaled function's"
+    for name in ("areas", "boundary_lengths", "nodal_boundary_lengths", "adjacency_lengths"):
+        if not _close(getattr(a, name), getattr(b, name), rtol=1e-9, atol=1e-13):
+            x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+            return f"{name} differ from the unscaled function's: {x[:3]} vs {y[:3]}"
+    return None
+
+
+def run_nodal_values(ng, judge, params, work):
+    func = getattr(ng, params["func"])
+    source, values = _nodal_source(ng, params["source"], params["seed"])
+    rng = np.random.default_rng(params["seed"] + 1)
+    if params["kind"] == "index":
+        which = value(params["variant"])
+        meant = None
+        try:
+            meant = (
+                int(which)
+                if isinstance(which, (int, np.integer)) and not isinstance(which, bool)
+                else None
+            )
+        except (TypeError, ValueError):
+            meant = None
+        names = ["i", "index", "which", "eigenfunction"]
+        reference = (
+            (lambda: func(source, meant)) if meant is not None and 1 <= meant <= source.k else None
+        )
+        ref_values = None
+    else:
+        which, ref_values = _values_variant(params["variant"], values, rng)
+        names = ["values", "function", "which"]
+        if params["variant"].startswith("masked"):
+            names += ["mask", "masked"]
+        reference = (lambda: func(source, ref_values)) if ref_values is not None else None
+
+    def check(result, caught):
+        ref = None
+        if reference is not None:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                ref = reference()
+        sign = -1 if params["variant"] == "negate" else 1
+        if params["func"] == "nodal_domains":
+            dof_values = ref_values
+            if dof_values is not None and params["variant"] == "negate":
+                dof_values = -ref_values
+            if params["kind"] == "values" and dof_values is not None:
+                problem = _decomposition_problem(result, dof_values)
+            else:
+                problem = _decomposition_problem(result, None)
+            if problem:
+                return problem
+            return _compare_decompositions(result, ref, sign) if ref is not None else None
+        if params["func"] == "nodal_segmentation":
+            if ref is not None:
+                if not np.array_equal(result.face_labels, ref.face_labels):
+                    return "face_labels differ from the unscaled function's"
+                if not np.array_equal(result.signs, sign * ref.signs):
+                    return "signs differ from the unscaled function's"
+            return None
+        if not math.isfinite(result.length) or not np.isfinite(result.points).all():
+            return "the nodal set has NaN or infinite points or length"
+        if ref is not None:
+            if not math.isclose(result.length, ref.length, rel_tol=1e-9, abs_tol=1e-13):
+                return f"nodal set length {result.length!r}, unscaled {ref.length!r}"
+            if not np.array_equal(result.segments, ref.segments):
+                return "nodal set segments differ from the unscaled function's"
+        return None
+
+    return judge(lambda: func(source, which), names, params["expect"], check)
+
+
+# =============================================================================================
+# The env_expr cases (laplacian, eigensolve, nodal API, render, studies).
+
+
+def run_env_expr(ng, judge, params, work: Path):
+    names = dict(env(ng))
+    names["W"] = work
+    names["scaled"] = lambda mesh, s: _scaled_mesh(ng, mesh, s)
+    (work / "plain").write_bytes(b"a regular file\n")
+    if params.get("setup"):
+        _setup(params["setup"], work, names)
+    before = {p for p in work.rglob("*")}
+    call = lambda: eval(params["expr"], names)  # noqa: E731, S307 - the audit's own expressions
+    check = _checks(ng, params, names, work)
+    result, detail = judge(call, params["names"], params["expect"], check)
+    if result in ("error", "leaked") and "W" in params["expr"]:
+        left = sorted(str(p.relative_to(work)) for p in set(work.rglob("*")) - before)
+        if left:
+            return "wrong", f"{detail}; but left {left[:3]} behind"
+    return result, detail
+
+
+def _checks(ng, params, names, work):
+    kind = params.get("check")
+    extra = params.get("extra")
+    if kind is None:
+        return None
+    if kind == "operator":
+        return lambda op, caught: _operator_problem(op, ng)
+    if kind == "operator_scaled":
+
+        def check(op, caught):
+            problem = _operator_problem(op, ng)
+            if problem:
+                return problem
+            op_kind, s = extra[0], value(extra[1])
+            if op_kind in ("levy", "levy_vallet"):
+                return None
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                ref = ng.laplacian(names["M1"], op_kind)
+            mass_power = 0 if op_kind in ("graph", "pinkall_polthier") else 2
+            a, b = op.stiffness.toarray(), op.mass.toarray() / s**mass_power
+            ra, rb = ref.stiffness.toarray(), ref.mass.toarray()
+            if np.abs(a - ra).max() > 1e-8 * np.abs(ra).max():
+                return (
+                    "stiffness of the scaled mesh differs from the unscaled one's (scale-invariant)"
+                )
+            if np.abs(b - rb).max() > 1e-8 * np.abs(rb).max():
+                return f"mass / s^{mass_power} of the scaled mesh differs from the unscaled one's"
+            return None
+
+        return check
+    if kind in ("spectrum", "spectrum_loose", "spectrum_scaled"):
+
+        def check(spec, caught):
+            if not isinstance(spec, ng.Spectrum):
+                return f"returned {type(spec).__name__}"
+            vals = np.asarray(spec.eigenvalues, dtype=float)
+            if not (np.isfinite(vals).all() and np.isfinite(spec.eigenvectors).all()):
+                return "NaN or infinite eigenpairs"
+            if kind == "spectrum_scaled":
+                op_kind, s, mesh = extra
+                s = value(s)
+                ref = dense_reference(("laplacian", mesh, op_kind), vals.size, names)
+                got = vals * s ** SCALE_POWER[op_kind] if SCALE_POWER[op_kind] else vals
+                if SCALE_POWER[op_kind]:
+                    got = vals * s * s
+                what = f"eigenvalues x s^{SCALE_POWER[op_kind]}"
+            else:
+                op_name, k = extra
+                ref = dense_reference(op_name, k, names)
+                got, what = vals, "eigenvalues"
+                if vals.size != k:
+                    return f"{vals.size} eigenvalues, {k} asked"
+            if kind == "spectrum_loose":
+                return None
+            scale = max(np.abs(ref).max(), 1e-300)
+            err = np.abs(got - ref).max() / scale
+            if not err <= 1e-6:
+                return (
+                    f"{what} differ from dense LAPACK's by {err:.2e} of the largest: "
+                    f"{got[:4]} vs {ref[:4]}"
+                )
+            return None
+
+        return check
+    if kind == "segmentation":
+        return lambda seg, caught: (
+            None if isinstance(seg, ng.Segmentation) else f"returned {type(seg).__name__}"
+        )
+    if kind == "png":
+        return lambda path, caught: _png_problem(path)
+    if kind.startswith("file:"):
+        target = work / kind[5:]
+        return lambda path, caught: (
+            None if target.is_file() and target.stat().st_size else "no file written"
+        )
+    if kind == "mesh":
+        return lambda mesh, caught: _mesh_invariants(mesh)
+    if kind == "same_twice":
+        expr = params["expr"]
+
+        def check(result, caught):
+            again = eval(expr, names)  # noqa: S307
+            if isinstance(result, ng.Mesh):
+                if not np.array_equal(result.vertices, again.vertices):
+                    return "two calls with the same seed differ"
+                return _mesh_invariants(result)
+            return None
+
+        return check
+    if kind.startswith("labels:"):
+        want = np.asarray(eval(kind[7:], names))  # noqa: S307
+
+        def check(result, caught):
+            if not np.array_equal(np.asarray(result), want):
+                return "labels read differ from the labels written"
+            return None
+
+        return check
+    raise KeyError(kind)
+
+
+def _png_problem(path) -> str | None:
+    path = Path(path)
+    if not path.is_file():
+        return f"returned {path} but wrote no file there"
+    if not path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n":
+        return f"{path.name} is not a PNG"
+    return None
+
+
+def _setup(kind, work: Path, names):
+    if kind == "segs":
+        n = names["M1"].n_faces
+        labels = np.arange(n) % 4
+        (work / "good.seg").write_text("\n".join(map(str, labels)) + "\n")
+        (work / "floats.seg").write_text("\n".join(f"{x}.5" for x in labels) + "\n")
+        (work / "negative.seg").write_text("\n".join(str(-x - 2) for x in labels) + "\n")
+        (work / "short.seg").write_text("\n".join(map(str, labels[:-1])) + "\n")
+        (work / "empty.seg").write_text("")
+        (work / "garbage.seg").write_bytes(bytes(range(256)) * 3)
+        (work / "huge.seg").write_text("\n".join("1e30" for _ in labels) + "\n")
+        (work / "big_int.seg").write_text("\n".join(str(2**70) for _ in labels) + "\n")
+        (work / "good.seg.gz").write_bytes(gzip.compress((work / "good.seg").read_bytes(), mtime=0))
+        (work / "two_columns.seg").write_text("\n".join(f"{x} {x}" for x in labels) + "\n")
+
+
+# =============================================================================================
+# Metrics: brute force over all pairs of faces as the reference.
+
+LABEL_VARIANTS = [
+    ("A", "valid"),
+    ("A.astype(np.int32)", "valid"),
+    ("A.astype(np.uint8)", "valid"),
+    ("A.astype(float)", "valid"),
+    ("A + 0.5", "either"),
+    ("np.where(A == 0, inf, A)", "either"),
+    ("np.where(A == 0, 1e300, np.where(A == 1, 2e300, A))", "either"),
+    ("np.where(A == 0, -1e300, A * 1.0)", "either"),
+    ("np.where(A == 0, nan, A)", "error"),
+    ("A.astype(bool)", "either"),
+    ("A.astype(str)", "either"),
+    ("A.astype(object)", "either"),
+    ("A[None]", "error"),
+    ("A[:0]", "error"),
+    ("A[:-1]", "error"),
+    ("np.ma.array(A, mask=A == 0)", "error"),
+    ("np.ma.array(A)", "either"),
+    ("A + 0j", "error"),
+    ("None", "error"),
+    ("3", "error"),
+    ("list(A)", "valid"),
+    ("A * 2**61", "valid"),
+    ("-A", "valid"),
+    ("A.astype(np.uint64) + np.uint64(2**63)", "either"),
+    ("A.astype(np.float16)", "valid"),
+    ("np.where(A == 0, 2.0**70, A * 1.0)", "either"),
+    ("np.where(A == 0, 2.0**63, np.where(A == 1, -(2.0**63), A * 1.0))", "either"),
+]
+WEIGHT_VARIANTS = [
+    ("None", "valid"),
+    ("Wt", "valid"),
+    ("Wt * 1e200", "valid"),
+    ("Wt * 1e-200", "valid"),
+    ("Wt * 1e300", "valid"),
+    ("Wt * 1e-300", "valid"),
+    ("np.ones(len(A))", "valid"),
+    ("-Wt", "error"),
+    ("Wt * nan", "error"),
+    ("np.where(A == 0, inf, Wt)", "error"),
+    ("np.zeros(len(A))", "error"),
+    ("Wt[:-1]", "error"),
+    ("Wt.astype(str)", "either"),
+    ("Wt > 0.001", "either"),
+    ("np.ma.array(Wt, mask=A == 0)", "error"),
+    ("Wt[None]", "error"),
+    ("np.ones(len(A), dtype=int)", "valid"),
+    ("Wt.tolist()", "valid"),
+    ("Wt + 0j", "error"),
+    ("np.where(A == 0, 0.0, Wt)", "valid"),
+    ("np.full(len(A), 1e308)", "valid"),
+]
+METRICS = ["rand_index", "consistency_errors", "segmentation_errors", "cut_discrepancy"]
+
+
+def gen_metrics(rng, count):
+    table = []
+    for func in METRICS:
+        for expr, expect in LABEL_VARIANTS:
+            table.append((func, expr, "B", "None", expect, "first"))
+            if func in ("rand_index", "cut_discrepancy"):
+                table.append((func, "A", expr, "None", expect, "second"))
+        if func != "cut_discrepancy":
+            for expr, expect in WEIGHT_VARIANTS:
+                table.append((func, "A", "B", expr, expect, "weights"))
+    for s in ("1e80", "1e-60", "1e150", "1e6"):
+        table.append(("cut_discrepancy_scaled", "A", "B", s, "either", "mesh"))
+    if count < len(table):
+        table = [table[i] for i in sorted(rng.choice(len(table), count, replace=False))]
+    cases = []
+    for func, first, second, weights, expect, role in table:
+        params = {
+            "func": func,
+            "first": first,
+            "second": second,
+            "weights": weights,
+            "expect": expect,
+            "role": role,
+        }
+        if func == "cut_discrepancy_scaled":
+            summary = f"ng.cut_discrepancy(mesh scaled by {weights}, A, B)"
+        else:
+            w = "" if weights == "None" else f", weights={weights}"
+            mesh = "M2, " if func == "cut_discrepancy" else ""
+            summary = f"ng.{func}({mesh}{first}, {second}{w})"
+        cases.append((f"metrics: {summary}", summary, "metric", params, 30.0))
+    return cases
+
+
+def _as_names(x):
+    """Labels as names: equal values are one segment (the meaning a label array has)."""
+    if np.ma.isMaskedArray(x):
+        if np.ma.getmaskarray(x).any():
+            return None
+        x = np.ma.getdata(x)
+    arr = np.asarray(x)
+    if arr.ndim != 1:
+        return None
+    return np.unique(arr, return_inverse=True)[1].ravel()
+
+
+def _brute(a, b, w):
+    """Rand index and consistency errors from every pair of faces (the definitions)."""
+    same_a = a[:, None] == a[None, :]
+    same_b = b[:, None] == b[None, :]
+    pair = w[:, None] * w[None, :]
+    np.fill_diagonal(pair, 0.0)
+    agree = (same_a == same_b) & (pair > 0)
+    ri = float((pair * agree).sum() / pair.sum()) if pair.sum() > 0 else 1.0
+    size_a = same_a @ w
+    size_b = same_b @ w
+    e12 = ((same_a & ~same_b) @ w) / size_a
+    e21 = ((same_b & ~same_a) @ w) / size_b
+    total = w.sum()
+    gce = float(min(w @ e12, w @ e21) / total)
+    lce = float(w @ np.minimum(e12, e21) / total)
+    return ri, (gce, lce)
+
+
+def run_metric(ng, judge, params, work):
+    e = env(ng)
+    names = dict(e)
+    func = params["func"]
+    if func == "cut_discrepancy_scaled":
+        s = value(params["weights"])
+        call = lambda: ng.cut_discrepancy(_scaled_mesh(ng, e["M2"], s), e["A"], e["B"])  # noqa: E731
+        ref = ng.cut_discrepancy(e["M2"], e["A"], e["B"])
+
+        def check(result, caught):
+            if not math.isclose(result, ref, rel_tol=1e-9):
+                return f"cut discrepancy {result!r} on the scaled mesh, {ref!r} unscaled"
+            return None
+
+        return judge(call, ["mesh", "vertices", "scale", "coordinates"], "either", check)
+    first = eval(params["first"], names)  # noqa: S307
+    second = eval(params["second"], names)  # noqa: S307
+    weights = eval(params["weights"], names)  # noqa: S307
+    role = params["role"]
+    names_of = {
+        "first": ["first", "labels"],
+        "second": ["second", "labels"],
+        "weights": ["weights"],
+    }
+    call_names = names_of[role]
+    if func == "cut_discrepancy":
+        call = lambda: ng.cut_discrepancy(e["M2"], first, second)  # noqa: E731
+    elif func == "segmentation_errors":
+        call = lambda: ng.segmentation_errors(first, second, e["M2"], weights=weights)  # noqa: E731
+    else:
+        call = lambda: getattr(ng, func)(first, second, weights=weights)  # noqa: E731
+    a, b = _as_names(first), _as_names(second)
+    if weights is None:
+        w = np.ones(e["A"].size)
+    else:
+        try:
+            w = np.asarray(weights, dtype=float)
+            w = w / w.max() if w.ndim == 1 and np.isfinite(w).all() and w.max() > 0 else None
+        except (TypeError, ValueError):
+            w = None
+    if params["weights"] == "Wt * 1e-300":
+        w = e["Wt"] / e["Wt"].max()
+
+    def check(result, caught):
+        if a is None or b is None or w is None or a.size != b.size or a.size != e["A"].size:
+            return f"returned {_describe(result)} for labels that have no valid meaning"
+        ri, (gce, lce) = _brute(a, b, w)
+        if func == "rand_index":
+            got, want = [result], [ri]
+        elif func == "consistency_errors":
+            got, want = list(result), [gce, lce]
+        elif func == "cut_discrepancy":
+            got = [result]
+            want = [ng.cut_discrepancy(e["M2"], a, b)]
+        else:
+            if not isinstance(result, dict):
+                return f"returned {type(result).__name__}, not a dict"
+            expected = {"rand_index": 1.0 - ri, "gce": gce, "lce": lce}
+            keys = [key for key in expected if key in result]
+            got = [result[key] for key in keys]
+            want = [expected[key] for key in keys]
+        for g, x in zip(got, want, strict=True):
+            if x is None:
+                continue
+            if not (isinstance(g, (float, np.floating)) and math.isfinite(g)):
+                return f"returned {g!r}"
+            if not math.isclose(g, x, rel_tol=1e-9, abs_tol=1e-12):
+                return f"returned {g!r}, the pairwise definition gives {x!r}"
+        return None
+
+    return judge(call, call_names, params["expect"], check)
+
+
+# =============================================================================================
+# Render and studies (env_expr tables).
+
+
+def gen_render(rng, count):
+    png = "png"
+    table = [
+        ("ng.render_functions(M2, F, W / 'f.png')", "valid", ["path"], png),
+        ("ng.render_functions(M2, F, W / 'new' / 'sub' / 'f.png')", "valid", ["path"], png),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', view=(nan, 0))", "error", ["view"], None),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', view='x')", "error", ["view"], None),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', view=(1,))", "error", ["view"], None),
+        (
+            "ng.render_functions(M2, F, W / 'new' / 'f.png', view=(1, 2, 3))",
+            "error",
+            ["view"],
+            None,
+        ),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', view=None)", "error", ["view"], None),
+        (
+            "ng.render_functions(M2, F, W / 'new' / 'f.png', view=(1e300, 0))",
+            "either",
+            ["view"],
+            png,
+        ),
+        (
+            "ng.render_functions(M2, F, W / 'new' / 'f.png', view=('a', 'b'))",
+            "error",
+            ["view"],
+            None,
+        ),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', view=(inf, 0))", "error", ["view"], None),
+        (
+            "ng.render_functions(M2, F, W / 'f.png', view=(np.float32(20), np.int8(-60)))",
+            "valid",
+            ["view"],
+            png,
+        ),
+        ("ng.render_functions(M2, F, '')", "error", ["path"], None),
+        ("ng.render_functions(M2, F, W)", "error", ["path"], None),
+        ("ng.render_functions(M2, F, W / 'noext')", "error", ["path", "suffix"], None),
+        ("ng.render_functions(M2, F, W / 'x.jpg')", "either", ["path", "suffix"], "file:x.jpg"),
+        ("ng.render_functions(M2, F, W / 'plain' / 'x.png')", "error", ["path", "plain"], None),
+        ("ng.render_functions(M2, F, Path('/proc/audit/x.png'))", "error", ["path", "audit"], None),
+        ("ng.render_functions(M2, F, 123)", "error", ["path"], None),
+        ("ng.render_functions(M2, F, None)", "error", ["path"], None),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', cmap='nope')", "error", ["cmap"], None),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', cmap=5)", "error", ["cmap"], None),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', columns=0)", "error", ["columns"], None),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', columns=-1)", "error", ["columns"], None),
+        (
+            "ng.render_functions(M2, F, W / 'new' / 'f.png', columns=1.5)",
+            "error",
+            ["columns"],
+            None,
+        ),
+        (
+            "ng.render_functions(M2, F, W / 'new' / 'f.png', columns=True)",
+            "error",
+            ["columns"],
+            None,
+        ),
+        ("ng.render_functions(M2, F, W / 'f.png', columns=np.int8(2))", "valid", ["columns"], png),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', size=0)", "error", ["size"], None),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', size=-1)", "error", ["size"], None),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', size=nan)", "error", ["size"], None),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', size=inf)", "error", ["size"], None),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', size=1e6)", "error", ["size"], None),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', size='3')", "error", ["size"], None),
+        (
+            "ng.render_functions(M2, F, W / 'new' / 'f.png', titles=['a'])",
+            "error",
+            ["titles"],
+            None,
+        ),
+        ("ng.render_functions(M2, F, W / 'new' / 'f.png', titles='ab')", "either", ["titles"], png),
+        ("ng.render_functions(M2, F[:-1], W / 'new' / 'f.png')", "error", ["functions"], None),
+        ("ng.render_functions(M2, F * nan, W / 'new' / 'f.png')", "error", ["functions"], None),
+        ("ng.render_functions(M2, F + 1j, W / 'new' / 'f.png')", "error", ["functions"], None),
+        (
+            "ng.render_functions(M2, np.zeros((M2.n_vertices, 0)), W / 'new' / 'f.png')",
+            "error",
+            ["functions"],
+            None,
+        ),
+        ("ng.render_functions(M2, F * 1e300, W / 'f.png')", "either", ["functions"], png),
+        ("ng.render_functions(M2, F[:, 0], W / 'f.png')", "either", ["functions"], png),
+        ("ng.render_functions(None, F, W / 'new' / 'f.png')", "error", ["mesh"], None),
+        (
+            "ng.render_nodal_domains(S, W / 'new' / 'n.png', indices=[0])",
+            "error",
+            ["indices"],
+            None,
+        ),
+        (
+            "ng.render_nodal_domains(S, W / 'new' / 'n.png', indices=[99])",
+            "error",
+            ["indices"],
+            None,
+        ),
+        (
+            "ng.render_nodal_domains(S, W / 'new' / 'n.png', indices=['x'])",
+            "error",
+            ["indices"],
+            None,
+        ),
+        (
+            "ng.render_nodal_domains(S, W / 'new' / 'n.png', indices=[2.0])",
+            "error",
+            ["indices"],
+            None,
+        ),
+        (
+            "ng.render_nodal_domains(S, W / 'new' / 'n.png', indices=[True])",
+            "error",
+            ["indices"],
+            None,
+        ),
+        ("ng.render_nodal_domains(S, W / 'new' / 'n.png', indices=[])", "error", ["indices"], None),
+        (
+            "ng.render_nodal_domains(S, W / 'n.png', indices=[np.uint8(3)])",
+            "valid",
+            ["indices"],
+            png,
+        ),
+        (
+            "ng.render_nodal_domains(S, W / 'new' / 'n.png', colors='nope')",
+            "error",
+            ["colors"],
+            None,
+        ),
+        ("ng.render_eigenfunctions(S, W / 'new' / 'e.png', foo=1)", "error", ["foo"], None),
+        (
+            "ng.render_eigenfunctions(S, W / 'e.png', indices=range(2, 4))",
+            "valid",
+            ["indices"],
+            png,
+        ),
+        ("ng.render_eigenfunctions(M2, W / 'new' / 'e.png')", "error", ["spectrum"], None),
+        ("ng.render_segmentations([], W / 'new' / 's.png')", "error", ["segmentations"], None),
+        ("ng.render_segmentations(['x'], W / 'new' / 's.png')", "error", ["segmentations"], None),
+        (
+            "ng.render_segmentations([G], W / 'new' / 's.png', colors='nope')",
+            "error",
+            ["colors"],
+            None,
+        ),
+        ("ng.render_segmentations([G, D], W / 's.png')", "valid", ["segmentations"], png),
+    ]
+    return _table_cases("render", table, rng, count)
+
+
+def gen_studies(rng, count):
+    table = [
+        ("R_.add_noise(M2, sigma_fraction=nan)", "error", ["sigma_fraction"], None),
+        ("R_.add_noise(M2, sigma_fraction=-1)", "error", ["sigma_fraction"], None),
+        ("R_.add_noise(M2, sigma_fraction='x')", "error", ["sigma_fraction"], None),
+        ("R_.add_noise(M2, sigma_fraction=1e300)", "either", ["sigma_fraction"], "mesh"),
+        ("R_.add_noise(M2, sigma_fraction=inf)", "error", ["sigma_fraction"], None),
+        (
+            "R_.add_noise(M2, sigma_fraction=np.float32(0.01), random_state=3)",
+            "valid",
+            [],
+            "same_twice",
+        ),
+        ("R_.add_noise(M2, 0.01, random_state='x')", "error", ["random_state"], None),
+        ("R_.add_noise(M2, 0.01, random_state=-1)", "error", ["random_state"], None),
+        ("R_.add_noise(M2, 0.01, random_state=1.5)", "error", ["random_state"], None),
+        ("R_.add_noise('mesh', 0.01)", "error", ["mesh"], None),
+        ("R_.simplify(M3, n_vertices=0)", "error", ["n_vertices"], None),
+        ("R_.simplify(M3, n_vertices=-1)", "error", ["n_vertices"], None),
+        ("R_.simplify(M3, n_vertices='x')", "error", ["n_vertices"], None),
+        ("R_.simplify(M3, n_vertices=300.5)", "error", ["n_vertices"], None),
+        ("R_.simplify(M3, n_vertices=np.uint16(300))", "valid", ["n_vertices"], "mesh"),
+        ("R_.simplify(M3, n_vertices=10**9)", "either", ["n_vertices"], "mesh"),
+        ("R_.simplify(M3, n_vertices=300, aggressiveness=nan)", "error", ["aggressiveness"], None),
+        ("R_.simplify(M3, n_vertices=300, aggressiveness=-1)", "error", ["aggressiveness"], None),
+        ("R_.simplify(M3, n_vertices=np.int8(3))", "error", ["n_vertices"], None),
+        ("R_.match_labels(A, B, weights=-Wt)", "error", ["weights"], None),
+        ("R_.match_labels(A, B, weights=Wt * nan)", "error", ["weights"], None),
+        ("R_.match_labels(A, B[:-1])", "error", ["labels", "reference"], None),
+        ("R_.match_labels(A + 0.5, B)", "error", ["reference", "labels"], None),
+        ("R_.match_labels(A, B, weights=Wt * 1e200)", "valid", [], None),
+        ("R_.transfer_face_labels(M2, A, M3)", "valid", [], None),
+        ("R_.transfer_face_labels(M2, A[:-1], M3)", "error", ["labels"], None),
+        ("R_.transfer_face_labels(M2, A, None)", "error", ["target"], None),
+        ("R_.transfer_face_labels(M2, A + 0.5, M3)", "error", ["labels"], None),
+        (
+            "P_.read_segmentation(W / 'good.seg', n_faces=M1.n_faces)",
+            "valid",
+            [],
+            "labels:np.arange(M1.n_faces) % 4",
+        ),
+        (
+            "P_.read_segmentation(W / 'good.seg.gz', n_faces=M1.n_faces)",
+            "valid",
+            [],
+            "labels:np.arange(M1.n_faces) % 4",
+        ),
+        (
+            "P_.read_segmentation(W / 'good.seg', n_faces=M1.n_faces + 1)",
+            "error",
+            ["good.seg"],
+            None,
+        ),
+        ("P_.read_segmentation(W / 'good.seg', n_faces='x')", "error", ["n_faces"], None),
+        (
+            "P_.read_segmentation(W / 'good.seg', n_faces=np.uint8(80))",
+            "valid",
+            [],
+            "labels:np.arange(M1.n_faces) % 4",
+        ),
+        ("P_.read_segmentation(W / 'floats.seg')", "error", ["floats.seg"], None),
+        ("P_.read_segmentation(W / 'negative.seg')", "either", ["negative.seg"], None),
+        ("P_.read_segmentation(W / 'short.seg', n_faces=M1.n_faces)", "error", ["short.seg"], None),
+        ("P_.read_segmentation(W / 'empty.seg')", "error", ["empty.seg"], None),
+        ("P_.read_segmentation(W / 'garbage.seg')", "error", ["garbage.seg"], None),
+        ("P_.read_segmentation(W / 'huge.seg')", "error", ["huge.seg"], None),
+        ("P_.read_segmentation(W / 'big_int.seg')", "error", ["big_int.seg"], None),
+        ("P_.read_segmentation(W / 'two_columns.seg')", "error", ["two_columns.seg"], None),
+        ("P_.read_segmentation(W / 'missing.seg')", "error", ["missing.seg"], None),
+        ("P_.read_segmentation(W)", "error", ["path"], None),
+        ("P_.read_segmentation(None)", "error", ["path"], None),
+        ("N_.closed_model('nope')", "error", ["nope", "name"], None),
+        (
+            "ng.studies.make_figures(W / 'plain' / 'out', small=True, only=['counts'])",
+            "error",
+            ["out", "plain"],
+            None,
+        ),
+        (
+            "ng.studies.make_figures(W / 'figs', small=True, only=['nope'])",
+            "error",
+            ["only", "nope"],
+            None,
+        ),
+        (
+            "ng.studies.make_figures(W / 'figs', small=True, only='counts')",
+            "either",
+            ["only"],
+            None,
+        ),
+        (
+            "ng.studies.make_figures(W / 'figs', small='yes', only=['counts'])",
+            "error",
+            ["small"],
+            None,
+        ),
+        (
+            "ng.studies.make_figures(W / 'figs', small=True, data='/nonexistent/audit', "
+            "only=['counts'])",
+            "error",
+            ["data", "/nonexistent/audit"],
+            None,
+        ),
+        ("ng.validation.run_study([], ['graph'], 5)", "either", ["cases"], None),
+        (
+            "ng.validation.run_study(ng.validation.study_cases(60), ['nope'], 5)",
+            "error",
+            ["kinds", "nope"],
+            None,
+        ),
+        (
+            "ng.validation.run_study(ng.validation.study_cases(60), ['graph'], 0)",
+            "error",
+            ["k"],
+            None,
+        ),
+    ]
+    cases = _table_cases("studies", table, rng, count)
+    for case in cases:
+        case[3]["setup"] = "segs" if "seg" in case[1] else None
+    return cases
+
+
+# =============================================================================================
+# Read-only values.
+
+READONLY_OBJECTS = {
+    # name: (expression building a fresh object, owner)
+    "Mesh": ("ng.icosphere(1)", "mesh"),
+    "Mesh(open)": ("ng.rectangle(1.0, 1.0, 4, 4)", "mesh"),
+    "Operator": (
+        "ng.laplacian(ng.rectangle(1.0, 1.0, 4, 4), 'fem_linear', boundary='dirichlet')",
+        "cli",
+    ),
+    "Operator(levy_vallet)": ("ng.laplacian(ng.icosphere(1), 'levy_vallet')", "cli"),
+    "Operator(fem_quadratic)": ("ng.laplacian(ng.icosphere(1), 'fem_quadratic')", "cli"),
+    "Spectrum": ("ng.eigensolve(ng.laplacian(ng.icosphere(1)), 6)", "eigen"),
+    "NodalDecomposition": (
+        "ng.nodal_domains(ng.eigensolve(ng.laplacian(ng.icosphere(1)), 6), 3)",
+        "nodal",
+    ),
+    "NodalSet": ("ng.nodal_set(ng.eigensolve(ng.laplacian(ng.icosphere(1)), 6), 3)", "nodal"),
+    "Segmentation": (
+        "ng.nodal_segmentation(ng.eigensolve(ng.laplacian(ng.icosphere(1)), 6), 3)",
+        "nodal",
+    ),
+    "CutMesh": (
+        "ng.cut_along_nodal_lines(ng.nodal_domains(ng.eigensolve(ng.laplacian(ng.icosphere(1)), 6),"
+        " 3))",
+        "nodal",
+    ),
+}
+READONLY_ATTRS = {
+    "Mesh": [
+        "vertices",
+        "faces",
+        "edges",
+        "face_edges",
+        "edge_face_counts",
+        "boundary_edges",
+        "boundary_vertices",
+        "vertex_components",
+        "face_areas",
+        "face_normals",
+        "misoriented_edges",
+    ],
+    "Mesh(open)": ["boundary_edges", "boundary_vertices", "boundary_loops[0]", "face_areas"],
+    "Operator": [
+        "stiffness.data",
+        "stiffness.indices",
+        "stiffness.indptr",
+        "mass.data",
+        "dof_positions",
+        "element_dofs",
+        "boundary_dofs",
+        "free_dofs",
+        "function_mass.data",
+        "mesh.face_areas",
+    ],
+    "Operator(levy_vallet)": [
+        "eigenvector_scaling",
+        "stiffness.data",
+        "mass.data",
+        "function_mass.data",
+    ],
+    "Operator(fem_quadratic)": ["dof_positions", "element_dofs", "stiffness.data"],
+    "Spectrum": ["eigenvalues", "eigenvectors", "residuals"],
+    "NodalDecomposition": [
+        "values",
+        "signs",
+        "areas",
+        "dof_labels",
+        "face_labels",
+        "boundary_lengths",
+        "nodal_boundary_lengths",
+        "n_boundary_loops",
+        "adjacency",
+        "adjacency_lengths",
+        "pl_face_labels",
+        "parent_face",
+        "vertex_labels",
+        "nodal_set.points",
+        "nodal_set.segments",
+    ],
+    "NodalSet": [
+        "points",
+        "point_vertex",
+        "point_edge",
+        "segments",
+        "segment_faces",
+        "segment_lengths",
+        "isolated_vertices",
+        "zero_faces",
+    ],
+    "Segmentation": ["face_labels", "signs", "segment_areas"],
+    "CutMesh": ["face_labels", "parent_face", "values", "signs", "snapped", "mesh.vertices"],
+}
+REBIND = {
+    "Mesh": "vertices",
+    "Mesh(open)": "face_areas",
+    "Operator": "stiffness",
+    "Spectrum": "eigenvalues",
+    "NodalDecomposition": "areas",
+    "Segmentation": "face_labels",
+}
+ALIASING = [
+    "Mesh(vertices)",
+    "Mesh(faces)",
+    "Segmentation(face_labels)",
+    "nodal_domains(values)",
+    "Mesh.from_trimesh",
+    "clean_mesh(vertices)",
+]
+
+
+def gen_readonly(rng, count):
+    cases = []
+    for obj, attrs in READONLY_ATTRS.items():
+        owner = READONLY_OBJECTS[obj][1]
+        for attr in attrs + ["*"]:
+            params = {"obj": obj, "attr": attr, "owner": owner}
+            what = (
+                f"{obj}: write every array attribute" if attr == "*" else f"{obj}.{attr}[...] = x"
+            )
+            cases.append((f"read-only: {what}", what, "readonly", params, 30.0))
+        if obj in REBIND:
+            params = {"obj": obj, "attr": REBIND[obj], "owner": owner, "rebind": True}
+            what = f"{obj}.{REBIND[obj]} = x"
+            cases.append((f"read-only: {what}", what, "readonly", params, 30.0))
+    for name in ALIASING:
+        owner = "nodal" if "Segmentation" in name or "nodal" in name else "mesh"
+        params = {"obj": name, "attr": "alias", "owner": owner}
+        what = f"{name}: the caller's array changed afterwards"
+        cases.append((f"read-only: {what}", what, "readonly", params, 30.0))
+    return cases[:count]
+
+
+def _get(obj, path):
+    for part in re.findall(r"[A-Za-z_]+|\[\d+\]", path):
+        obj = obj[int(part[1:-1])] if part.startswith("[") else getattr(obj, part)
+    return obj
+
+
+def _try_write(obj, path, label):
+    import scipy.sparse as sp
+
+    arr = _get(obj, path)
+    if sp.issparse(arr):
+        arr = arr.data
+    if not isinstance(arr, np.ndarray):
+        return "valid", f"{label}.{path} is {type(arr).__name__}, not an array"
+    if arr.size == 0:
+        return "valid", f"{label}.{path} is empty"
+    old = arr.flat[0].copy()
+    new = (not old) if arr.dtype == bool else old + 1
+    try:
+        arr.flat[0] = new
+    except ValueError as exc:
+        if "read-only" in str(exc):
+            return "error", f"ValueError: {exc}"
+        return "leaked", f"ValueError: {_short(exc)}"
+    again = _get(obj, path)
+    again = again.data if sp.issparse(again) else again
+    if np.asarray(again).flat[0] != old:
+        return "wrong", f"{label}.{path}[0] = {new!r} succeeded and the value keeps the change"
+    return "valid", f"{label}.{path} is a fresh array each time (writing it changes nothing)"
+
+
+def run_readonly(ng, judge, params, work):
+    import dataclasses
+
+    obj_name, attr = params["obj"], params["attr"]
+    names = dict(_EVAL_NAMES, ng=ng)
+    if attr == "alias":
+        return _run_aliasing(ng, obj_name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        obj = eval(READONLY_OBJECTS[obj_name][0], names)  # noqa: S307
+    if params.get("rebind"):
+        try:
+            setattr(obj, attr, None)
+        except dataclasses.FrozenInstanceError as exc:
+            return "error", f"FrozenInstanceError: {exc}"
+        except Exception as exc:  # noqa: BLE001
+            return "leaked", f"{type(exc).__name__}: {_short(exc)}"
+        return "wrong", f"{obj_name}.{attr} = None succeeded"
+    if attr != "*":
+        return _try_write(obj, attr, obj_name)
+    writable = []
+    for name in sorted(dir(obj)):
+        if name.startswith("_"):
+            continue
+        try:
+            member = getattr(obj, name)
+        except Exception:  # noqa: BLE001 - a property that needs arguments or fails: not an array
+            continue
+        paths = []
+        import scipy.sparse as sp
+
+        if isinstance(member, np.ndarray) or sp.issparse(member):
+            paths = [name]
+        elif isinstance(member, (list, tuple)) and member and isinstance(member[0], np.ndarray):
+            paths = [f"{name}[0]"]
+        for path in paths:
+            result, _ = _try_write(obj, path, obj_name)
+            if result == "wrong":
+                writable.append(path)
+    if writable:
+        return "wrong", f"writable and kept: {', '.join(writable)}"
+    return "error", "every array attribute refuses writes or is a fresh copy"
+
+
+def _run_aliasing(ng, name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        base = ng.icosphere(1)
+        v, f = np.array(base.vertices), np.array(base.faces)
+        if name == "Mesh(vertices)":
+            m = ng.Mesh(v, f)
+            v[:] = 0.0
+            changed = not np.array_equal(m.vertices, base.vertices)
+        elif name == "Mesh(faces)":
+            m = ng.Mesh(v, f)
+            f[:] = f[:, ::-1]
+            changed = not np.array_equal(m.faces, base.faces)
+        elif name == "Segmentation(face_labels)":
+            labels = np.arange(base.n_faces) % 3
+            seg = ng.Segmentation(base, labels)
+            labels[:] = 0
+            changed = seg.face_labels.max() == 0
+        elif name == "nodal_domains(values)":
+            values = base.vertices[:, 0] - 0.1
+            dec = ng.nodal_domains(base, values)
+            values *= -1
+            changed = not np.array_equal(dec.values, -values)
+        elif name == "Mesh.from_trimesh":
+            tm = base.to_trimesh()
+            m = ng.Mesh.from_trimesh(tm)
+            tm.vertices[:] = 0.0
+            changed = not np.array_equal(m.vertices, base.vertices)
+        else:
+            out = ng.clean_mesh(v, f)[0]
+            out[:] = 0.0
+            changed = not np.array_equal(v, base.vertices)
+    if changed:
+        return "wrong", f"{name}: changing the caller's array afterwards changed the value"
+    return "valid", f"{name}: the value holds its own copy"
+
+
+# =============================================================================================
+# Command lines (subprocesses in a fresh folder).
+
+PROGRAMS = {
+    "demo": ("nodalgraph-demo", "nodalgraph.demo"),
+    "validation": ("nodalgraph-validation", "nodalgraph.validation"),
+    "studies": ("nodalgraph-studies", "nodalgraph.studies"),
+}
+_DEMO_OK = ["eigenfunctions.png", "nodal_domains.png", "segmentation.ply", "eigenvalues.txt"]
+CLI_CASES = [
+    ("demo", ["--k", "100000", "--out", "o"], "usage", ["--k"], []),
+    ("demo", ["--k", "0", "--out", "o"], "usage", ["--k"], []),
+    ("demo", ["--k", "1", "--out", "o"], "usage", ["--k"], []),
+    ("demo", ["--k", "-3", "--out", "o"], "usage", ["--k"], []),
+    ("demo", ["--k", "x"], "usage", ["--k"], []),
+    ("demo", ["--k", "2.5"], "usage", ["--k"], []),
+    ("demo", ["--k", "99999999999999999999999", "--out", "o"], "usage", ["--k"], []),
+    ("demo", ["--shape", "nope"], "usage", ["--shape"], []),
+    ("demo", ["--kind", "nope"], "usage", ["--kind"], []),
+    ("demo", ["--seed", "x"], "usage", ["--seed"], []),
+    ("demo", ["--seed", "-1", "--out", "o"], "usage", ["--seed"], []),
+    ("demo", ["--out", "plain"], "usage", ["--out", "plain"], []),
+    ("demo", ["--out", ""], "usage", ["--out"], []),
+    ("demo", ["--out", "plain/sub"], "usage", ["--out", "plain", "plain/sub"], []),
+    ("demo", ["--out", "/proc/audit"], "usage", ["--out", "/proc/audit"], []),
+    ("demo", ["--bogus"], "usage", ["--bogus"], []),
+    (
+        "demo",
+        ["--shape", "sphere", "--kind", "graph", "--k", "3", "--out", "o"],
+        "ok",
+        [],
+        _DEMO_OK,
+    ),
+    (
+        "validation",
+        ["--k", "100000", "--kinds", "graph", "--vertices", "60", "--quiet", "--out", "o"],
+        "fail",
+        ["--k", "k"],
+        [],
+    ),
+    ("validation", ["--kinds", "nope", "--out", "o"], "usage", ["--kinds", "nope"], []),
+    ("validation", ["--k", "0", "--out", "o"], "usage", ["--k"], []),
+    ("validation", ["--k", "-1", "--out", "o"], "usage", ["--k"], []),
+    ("validation", ["--vertices", "0", "--out", "o"], "usage", ["--vertices"], []),
+    ("validation", ["--vertices", "-5", "--out", "o"], "usage", ["--vertices"], []),
+    ("validation", ["--vertices", "1000000000000", "--out", "o"], "usage", ["--vertices"], []),
+    ("validation", ["--boundary", "x"], "usage", ["--boundary"], []),
+    ("validation", ["--out", "plain"], "usage", ["--out", "plain"], []),
+    ("validation", ["--out", ""], "usage", ["--out"], []),
+    ("validation", ["--out", "plain/sub"], "usage", ["--out", "plain", "plain/sub"], []),
+    ("validation", ["--out", "/proc/audit"], "usage", ["--out", "/proc/audit"], []),
+    ("validation", ["--bogus"], "usage", ["--bogus"], []),
+    (
+        "validation",
+        ["--k", "4", "--kinds", "graph", "--vertices", "60", "--quiet", "--out", "o"],
+        "ok",
+        [],
+        ["table.md", "errors.csv"],
+    ),
+    ("studies", [], "usage", ["--out"], []),
+    ("studies", ["--out", "o", "--only", "nope"], "usage", ["--only", "nope"], []),
+    ("studies", ["--out", "o", "--only", ""], "usage", ["--only"], []),
+    ("studies", ["--out", "o", "--only", "lengths,nope"], "usage", ["--only", "nope"], []),
+    ("studies", ["--out", "plain", "--small", "--only", "counts"], "usage", ["--out", "plain"], []),
+    ("studies", ["--out", "", "--small", "--only", "counts"], "usage", ["--out"], []),
+    (
+        "studies",
+        ["--out", "plain/sub", "--small", "--only", "counts"],
+        "usage",
+        ["--out", "plain", "plain/sub"],
+        [],
+    ),
+    (
+        "studies",
+        ["--out", "o", "--data", "/nonexistent/audit", "--small", "--only", "counts"],
+        "usage",
+        ["--data", "/nonexistent/audit"],
+        [],
+    ),
+    (
+        "studies",
+        ["--out", "o", "--cache", "plain/x", "--small", "--only", "counts"],
+        "usage",
+        ["--cache", "plain", "plain/x"],
+        [],
+    ),
+    (
+        "studies",
+        ["--out", "/proc/audit", "--small", "--only", "counts"],
+        "usage",
+        ["--out", "/proc/audit"],
+        [],
+    ),
+    ("studies", ["--bogus", "--out", "o"], "usage", ["--bogus"], []),
+    ("studies", ["--out", "o", "--small", "--only", "counts"], "ok", [], []),
+]
+
+
+CHEAP_FLAGS = {
+    "demo": [("--shape", ["sphere"]), ("--kind", ["graph"]), ("--k", ["3"])],
+    "validation": [("--k", ["4"]), ("--kinds", ["graph"]), ("--vertices", ["60"]), ("--quiet", [])],
+    "studies": [("--small", [])],
+}
+
+
+def gen_cli(rng, count):
+    cases = []
+    table = CLI_CASES
+    if count < len(table):
+        table = [table[i] for i in sorted(rng.choice(len(table), count, replace=False))]
+    for prog, args, expect, names, files in table:
+        if expect != "ok":
+            # Cheap values for the flags a case does not test, so that a run that should have
+            # been refused and is not ends in seconds (and is reported), not at the timeout.
+            for flag, default in CHEAP_FLAGS[prog]:
+                if flag not in args:
+                    args = [*args, flag, *default]
+        form = "script" if rng.random() < 0.5 else "module"
+        shown = PROGRAMS[prog][0] if form == "script" else f"python -m {PROGRAMS[prog][1]}"
+        summary = shown + " " + " ".join(repr(a) if a == "" or " " in a else a for a in args)
+        params = {
+            "prog": prog,
+            "args": args,
+            "expect": expect,
+            "names": names,
+            "files": files,
+            "form": form,
+            "memory": 6 << 30,
+        }
+        timeout = 240.0 if expect in ("ok", "fail") else 120.0
+        group = f"{prog} {' '.join(repr(a) if a == '' else a for a in args)}"
+        cases.append((f"command lines: {group}", summary, "cli", params, timeout))
+    return cases
+
+
+def run_cli(ng, judge, params, work: Path):
+    script, module = PROGRAMS[params["prog"]]
+    if params["form"] == "script":
+        exe = shutil.which(script) or str(Path(sys.executable).with_name(script))
+        cmd = [exe, *params["args"]]
+    else:
+        cmd = [sys.executable, "-m", module, *params["args"]]
+    (work / "plain").write_bytes(b"a regular file\n")
+    environ = dict(os.environ, MPLBACKEND="Agg")
+    try:
+        proc = subprocess.run(
+            cmd, cwd=work, env=environ, capture_output=True, text=True, timeout=params["timeout"]
+        )
+    except subprocess.TimeoutExpired:
+        return "hang", f"no exit within {params['timeout']:.0f} s"
+    rc, err = proc.returncode, proc.stderr
+    left = sorted(str(p.relative_to(work)) for p in work.rglob("*") if p.name != "plain")
+    if rc < 0:
+        return "crash", f"killed by {signal.Signals(-rc).name}"
+    tail = _short(err.strip().splitlines()[-1] if err.strip() else "", 140)
+    if "Traceback" in err:
+        return "leaked", f"exit {rc} with a traceback: {tail}"
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(("usage:", " "))]
+    expect = params["expect"]
+    if expect == "ok":
+        missing = [f for f in params["files"] if not (work / "o" / f).is_file()]
+        if rc != 0:
+            return "refused", f"exit {rc}: {tail}"
+        if missing:
+            return "wrong", f"exit 0 but {missing} not written"
+        return "valid", f"exit 0, wrote {len(left)} files"
+    if rc == 0:
+        return "wrong", f"exit 0 for a run that should fail (stderr: {tail!r}; left {left[:3]})"
+    if expect == "usage" and rc != 2:
+        return "leaked", f"exit {rc}, not 2: {tail}"
+    if len(lines) != 1:
+        return "leaked", f"exit {rc} with {len(lines)} message lines on stderr: {tail}"
+    if params["names"] and not any(n.lower() in lines[0].lower() for n in params["names"]):
+        return "leaked", f"exit {rc}, message names none of {params['names']}: {tail}"
+    if expect == "usage" and left:
+        return "wrong", f"exit {rc} ({tail}) but left {left[:4]} behind"
+    return "error", f"exit {rc}: {tail}"
+
+
+# =============================================================================================
+# Dispatch, the worker loop and the pool.
+
+HANDLERS = {
+    "file": run_file,
+    "special_file": run_special_file,
+    "mesh_array": run_mesh_array,
+    "expr_case": run_expr_case,
+    "env_expr": run_env_expr,
+    "nodal_values": run_nodal_values,
+    "metric": run_metric,
+    "readonly": run_readonly,
+    "cli": run_cli,
+}
+
+GENERATORS = {
+    "mesh arrays": gen_mesh_arrays,
+    "shapes and sizes": gen_shapes,
+    "laplacian": gen_laplacian,
+    "eigensolve": gen_eigensolve,
+    "nodal": gen_nodal,
+    "metrics": gen_metrics,
+    "render": gen_render,
+    "studies": gen_studies,
+    "read-only": gen_readonly,
+    "command lines": gen_cli,
+    "files": gen_files,
+}
+
+
+def build_cases(n: int, seed: int, only=None):
+    """Every case, deterministically from `n` and `seed`; files take what the rest leave."""
+    cases = []
+    for category, generator in GENERATORS.items():
+        if only and category not in only:
+            continue
+        rng = np.random.default_rng([seed, zlib.crc32(category.encode())])
+        if category == "files":
+            count = max(n - len(cases), 0) if not only else round(n * SHARES[category])
+        else:
+            count = max(1, round(n * SHARES[category]))
+        for group, summary, handler, params, timeout in generator(rng, count):
+            params = dict(params)
+            params.setdefault("timeout", timeout)
+            owner = params.get("owner") or OWNERS[category]
+            cases.append(
+                {
+                    "id": len(cases),
+                    "category": category,
+                    "module": owner,
+                    "group": group,
+                    "summary": summary,
+                    "handler": handler,
+                    "params": params,
+                    "timeout": timeout + 15.0,
+                    "memory": params.get("memory", DEFAULT_MEMORY),
+                }
+            )
+    return cases
+
+
+def run_case(ng, judge, case, work: Path):
+    return HANDLERS[case["handler"]](ng, judge, case["params"], work)
+
+
+def worker_main(spec_path: str, root: str) -> None:
+    import nodalgraph as ng
+
+    cases = json.loads(Path(spec_path).read_text())
+    channel = os.fdopen(os.dup(1), "w", buffering=1)
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - the library's prints go nowhere
+    judge = Judge(ng)
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    for line in sys.stdin:
+        idx = int(line)
+        case = cases[idx]
+        work = Path(tempfile.mkdtemp(prefix=f"case{idx}-", dir=root))
+        start = time.perf_counter()
+        limit = case["memory"] if hard == resource.RLIM_INFINITY else min(case["memory"], hard)
+        try:
+            resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+            result, detail = run_case(ng, judge, case, work)
+        except Exception as exc:  # noqa: BLE001 - the audit's own failure, reported as such
+            result = "audit"
+            detail = f"the audit failed: {type(exc).__name__}: {_short(exc)} | " + _short(
+                traceback.format_exc().splitlines()[-3], 120
+            )
+        finally:
+            resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+            shutil.rmtree(work, ignore_errors=True)
+        record = {"id": idx, "result": result, "detail": detail}
+        record["seconds"] = round(time.perf_counter() - start, 3)
+        channel.write(json.dumps(record) + "\n")
+
+
+class Pool:
+    """Worker processes that each run one case at a time; a death or a timeout names its case."""
+
+    def __init__(self, spec_path: Path, root: Path, size: int, log):
+        self.spec_path, self.root, self.size, self.log = spec_path, root, size, log
+        self.selector = selectors.DefaultSelector()
+
+    def _start(self):
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                os.path.abspath(__file__),
+                "--worker",
+                str(self.spec_path),
+                str(self.root),
+            ],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=self.log,
+            text=True,
+            start_new_session=True,
+        )
+        self.selector.register(proc.stdout, selectors.EVENT_READ, proc)
+        return proc
+
+    def _stop(self, proc):
+        self.selector.unregister(proc.stdout)
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait()
+
+    def run(self, cases, progress=None):
+        results = {}
+        pending = [c["id"] for c in cases]
+        pending.reverse()
+        by_id = {c["id"]: c for c in cases}
+        idle = [self._start() for _ in range(self.size)]
+        busy: dict = {}
+        while pending or busy:
+            while idle and pending:
+                proc = idle.pop()
+                idx = pending.pop()
+                proc.stdin.write(f"{idx}\n")
+                proc.stdin.flush()
+                busy[proc] = (idx, time.monotonic() + by_id[idx]["timeout"], time.monotonic())
+            wait = max(0.0, min(d for _, d, _ in busy.values()) - time.monotonic())
+            for key, _ in self.selector.select(timeout=min(wait, 5.0)):
+                proc = key.data
+                idx, _, started = busy.pop(proc)
+                line = proc.stdout.readline()
+                if line:
+                    results[idx] = json.loads(line)
+                    idle.append(proc)
+                    continue
+                code = proc.wait()
+                self.selector.unregister(proc.stdout)
+                how = f"signal {signal.Signals(-code).name}" if code < 0 else f"exit status {code}"
+                results[idx] = {
+                    "id": idx,
+                    "result": "crash",
+                    "detail": f"worker died: {how}",
+                    "seconds": round(time.monotonic() - started, 3),
+                }
+                idle.append(self._start())
+            now = time.monotonic()
+            for proc, (idx, deadline, started) in list(busy.items()):
+                if now > deadline:
+                    del busy[proc]
+                    self._stop(proc)
+                    limit = by_id[idx]["timeout"]
+                    results[idx] = {
+                        "id": idx,
+                        "result": "hang",
+                        "seconds": round(now - started, 3),
+                        "detail": f"no result within {limit:.0f} s",
+                    }
+                    idle.append(self._start())
+            if progress:
+                progress(len(results), len(cases))
+        for proc in idle:
+            proc.stdin.close()
+            self._stop(proc)
+        return results
+
+
+# =============================================================================================
+# The report.
+
+SEVERITY = ["crash", "hang", "wrong", "leaked", "refused", "audit"]
+LABEL = {
+    "crash": "crash",
+    "hang": "hang",
+    "wrong": "silently wrong",
+    "leaked": "leaked",
+    "refused": "refused valid",
+    "audit": "audit bug",
+}
+
+
+def table_rows(records):
+    rows = []
+    for category in list(GENERATORS)[-1:] + list(GENERATORS)[:-1]:
+        own = [r for r in records if r["category"] == category]
+        if not own:
+            continue
+        counts = {k: sum(r["result"] == k for r in own) for k in (*RESULTS, "audit")}
+        rows.append((category, len(own), counts))
+    return rows
+
+
+def markdown(records, meta) -> str:
+    out = [
+        f"# nodalgraph hostile-input audit: {meta['when']}",
+        "",
+        f"main at `{meta['commit']}`; {len(records)} cases, seed {meta['seed']}, "
+        f"{meta['wall']:.0f} s wall, {meta['cpu']:.0f} s CPU.",
+        "",
+        f"Command: `{meta['command']}`. One case again, with its traceback: "
+        f"`python benchmarks/audit_inputs.py --n {meta['n']} --seed {meta['seed']}{meta['only']} "
+        "--case ID`. "
+        "Every case, its input and message: the JSON beside this file.",
+        "",
+        "| category | inputs tried | clear error | valid result | refused valid | crash | hang "
+        "| leaked exception | silently wrong |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    total = {k: 0 for k in (*RESULTS, "audit")}
+    n_total = 0
+    for category, n, counts in table_rows(records):
+        n_total += n
+        for k in total:
+            total[k] += counts[k]
+        out.append(_row(category, n, counts))
+    out.append(_row("**all**", n_total, total))
+    if total["audit"]:
+        out += ["", f"({total['audit']} cases failed inside the audit itself; listed last.)"]
+    out += ["", "## Findings by module", ""]
+    findings = [r for r in records if r["result"] in SEVERITY]
+    if not findings:
+        out.append("None: every case gave a clear error or a valid result.")
+    modules = sorted({r["module"] for r in findings if r["result"] != "audit"})
+    for module in modules:
+        own = [r for r in findings if r["module"] == module and r["result"] != "audit"]
+        out += [f"### {module} ({len(own)} cases)", ""]
+        out += _finding_lines(own)
+        out.append("")
+    audit = [r for r in findings if r["result"] == "audit"]
+    if audit:
+        out += ["### the audit itself", ""] + _finding_lines(audit) + [""]
+    return "\n".join(out) + "\n"
+
+
+def _row(category, n, counts):
+    cells = [
+        counts["error"],
+        counts["valid"],
+        counts["refused"],
+        counts["crash"],
+        counts["hang"],
+        counts["leaked"],
+        counts["wrong"],
+    ]
+    return f"| {category} | {n} | " + " | ".join(str(c) for c in cells) + " |"
+
+
+def _finding_lines(records):
+    groups: dict = {}
+    for r in records:
+        groups.setdefault((SEVERITY.index(r["result"]), r["category"], r["group"]), []).append(r)
+    lines = []
+    for (sev, category, group), members in sorted(groups.items()):
+        first = members[0]
+        ids = ", ".join(f"#{m['id']}" for m in members[:4]) + (" ..." if len(members) > 4 else "")
+        count = f"{len(members)} cases " if len(members) > 1 else ""
+        text = (
+            f"- **{LABEL[SEVERITY[sev]]}** · {category} · `{_short(group, 110)}` — {count}({ids})"
+        )
+        if first["summary"] != group and len(first["summary"]) < 200:
+            text += f" e.g. `{first['summary']}`"
+        lines.append(text + f": {first['detail']}")
+    return lines
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--n", type=int, default=2000, help="about how many cases (2000)")
+    parser.add_argument("--seed", type=int, default=22, help="seed of the generated inputs (22)")
+    parser.add_argument("--out", type=Path, default=Path("audit.md"), help="Markdown report")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes (2)")
+    parser.add_argument("--only", nargs="*", help="categories to run (default: all)")
+    parser.add_argument("--case", type=int, help="run one case here, with its traceback")
+    parser.add_argument("--worker", nargs=2, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.worker:
+        worker_main(*args.worker)
+        return 0
+    if args.only:
+        unknown = set(args.only) - set(GENERATORS)
+        if unknown:
+            parser.error(
+                f"--only: unknown categories {sorted(unknown)}; choose from {list(GENERATORS)}"
+            )
+    if args.n < 1 or args.workers < 1:
+        parser.error("--n and --workers must be positive")
+    _find_shared_data()
+    cases = build_cases(args.n, args.seed, args.only)
+    if args.case is not None:
+        return _run_one(cases, args.case)
+    start, cpu_start = time.monotonic(), _children_cpu()
+    root = Path(tempfile.mkdtemp(prefix="nodalgraph-audit-"))
+    try:
+        spec_path = root / "cases.json"
+        spec_path.write_text(json.dumps(cases))
+        log_path = args.out.with_suffix(".log")
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        with open(log_path, "w") as log:
+            pool = Pool(spec_path, root, args.workers, log)
+            results = pool.run(cases, progress=_progress)
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+    sys.stderr.write("\n")
+    records = []
+    for case in cases:
+        r = results[case["id"]]
+        records.append(
+            {k: case[k] for k in ("id", "category", "module", "group", "summary")}
+            | {
+                "result": r["result"],
+                "detail": r["detail"],
+                "seconds": r["seconds"],
+                "input": case["params"],
+            }
+        )
+    meta = {
+        "when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "commit": _commit(),
+        "seed": args.seed,
+        "n": args.n,
+        "only": " --only " + " ".join(repr(c) for c in args.only) if args.only else "",
+        "wall": time.monotonic() - start,
+        "cpu": _children_cpu() - cpu_start,
+        "command": "python benchmarks/audit_inputs.py " + " ".join(argv or sys.argv[1:]),
+    }
+    report = markdown(records, meta)
+    tmp = args.out.with_name(args.out.name + ".tmp")
+    tmp.write_text(report)
+    tmp.replace(args.out)
+    json_path = args.out.with_suffix(".json")
+    json_path.write_text(json.dumps({"meta": meta, "cases": records}, indent=1, default=str))
+    print(report.split("## Findings")[0])
+    print(f"wrote {args.out} and {json_path}")
+    return 0
+
+
+def _run_one(cases, idx) -> int:
+    import nodalgraph as ng
+
+    if not 0 <= idx < len(cases):
+        raise SystemExit(f"--case: {idx} is not one of 0..{len(cases) - 1}")
+    case = cases[idx]
+    print(
+        json.dumps({k: case[k] for k in ("id", "category", "module", "group", "summary")}, indent=1)
+    )
+    print("input:", json.dumps(case["params"]))
+
+    class Loud(Judge):
+        def error_outcome(self, exc, *rest, **kw):
+            traceback.print_exception(exc)
+            return super().error_outcome(exc, *rest, **kw)
+
+    work = Path(tempfile.mkdtemp(prefix=f"case{idx}-"))
+    try:
+        result, detail = run_case(ng, Loud(ng), case, work)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    print(f"{COLUMNS.get(result, result)}: {detail}")
+    return 0
+
+
+def _find_shared_data() -> None:
+    """Point the studies at the shared data (``$NODALGRAPH_SHARED/data``) from a worktree too.
+
+    The cases run in temporary folders, where the library's own search beside the working
+    directory finds nothing; the environment variable is how the library is told.
+    """
+    if "NODALGRAPH_SHARED" in os.environ:
+        return
+    repo = Path(__file__).resolve().parents[1]
+    for parent in repo.parents:
+        if (parent / "shared" / "data").is_dir():
+            os.environ["NODALGRAPH_SHARED"] = str(parent / "shared")
+            return
+
+
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _commit() -> str:
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(Path(__file__).resolve().parent), "log", "-1", "--format=%h %s"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+        return _short(out.stdout.strip(), 90)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _progress(done, total):
+    if done % 50 == 0 or done == total:
+        sys.stderr.write(f"\r{done}/{total} cases")
+        sys.stderr.flush()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
