@@ -3752,21 +3752,34 @@ def _row(category, n, counts):
     return f"| {category} | {n} | " + " | ".join(str(c) for c in cells) + " |"
 
 
+def _family(group: str) -> str:
+    """Cases that differ only in the solver, the mesh or the source of the values: one line."""
+    group = re.sub(r", solver='\w+'", "", group)
+    group = re.sub(r"\b([MO])\d\b", r"\1", group)
+    return re.sub(r"\((spec|spec_p2|mesh|op|grid), ", "(", group)
+
+
 def _finding_lines(records):
     groups: dict = {}
     for r in records:
-        groups.setdefault((SEVERITY.index(r["result"]), r["category"], r["group"]), []).append(r)
+        family = _family(r["group"]).removeprefix(r["category"] + ": ")
+        key = (SEVERITY.index(r["result"]), r["category"], family)
+        groups.setdefault(key, []).append(r)
     lines = []
-    for (sev, category, group), members in sorted(groups.items()):
-        first = members[0]
+    for (sev, category, family), members in sorted(groups.items()):
         ids = ", ".join(f"#{m['id']}" for m in members[:4]) + (" ..." if len(members) > 4 else "")
         count = f"{len(members)} cases " if len(members) > 1 else ""
         text = (
-            f"- **{LABEL[SEVERITY[sev]]}** · {category} · `{_short(group, 110)}` — {count}({ids})"
+            f"- **{LABEL[SEVERITY[sev]]}** · {category} · `{_short(family, 110)}` — {count}({ids})"
         )
-        if first["summary"] != group and len(first["summary"]) < 200:
+        details = list(dict.fromkeys(m["detail"] for m in members))
+        first = members[0]
+        if first["summary"] not in first["group"] and len(first["summary"]) < 200:
             text += f" e.g. `{first['summary']}`"
-        lines.append(text + f": {first['detail']}")
+        text += f": {details[0]}"
+        if len(details) > 1:
+            text += f" | also: {_short(details[1], 160)}"
+        lines.append(text)
     return lines
 
 
