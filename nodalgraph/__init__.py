@@ -7,6 +7,8 @@ The pipeline, one stage a function::
     spec = ng.eigensolve(op, k=50)                   # Spectrum
 """
 
+from .baselines import kmeans_segmentation
+from .composition import cut_ratio, protrusion_composition
 from .eigen import Spectrum, eigensolve
 from .errors import (
     MeshError,
@@ -27,6 +29,7 @@ from .nodal import (
     nodal_set,
 )
 from .operators import Operator, laplacian, operator_kinds
+from .perturb import add_noise, simplify, transfer_face_labels
 from .refine import dof_mesh, subdivide
 from .render import (
     render_eigenfunctions,
@@ -44,8 +47,10 @@ from .segmentation import (
     write_ply,
 )
 from .segmentation_metrics import (
+    SegmentationErrors,
     consistency_errors,
     cut_discrepancy,
+    match_labels,
     rand_index,
     segmentation_errors,
 )
@@ -115,4 +120,12 @@ __all__ = [
     "cut_discrepancy",
     "rand_index",
     "segmentation_errors",
+    "SegmentationErrors",
+    "match_labels",
+    "protrusion_composition",
+    "cut_ratio",
+    "kmeans_segmentation",
+    "add_noise",
+    "simplify",
+    "transfer_face_labels",
 ]

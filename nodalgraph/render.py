@@ -1,45 +1,98 @@
 """Headless pictures of meshes, functions, nodal lines and segmentations (matplotlib Agg).
 
-The mesh is projected orthographically onto the screen plane of a view (elevation, azimuth, as
-matplotlib's ``view_init``) and drawn as one 2-D `PolyCollection` in painter's order (far faces
-first). On closed, consistently oriented meshes the faces turned away from the viewer are culled,
-so the far side never shows through. Nodal lines are thin quads inserted in the same painter's
-order just after the face they cross: a nearer part of the surface hides them as it hides faces.
-No display and no GPU are needed; a 50,000-face mesh renders in a few seconds.
+The mesh is projected orthographically onto the screen plane of a view and drawn as one 2-D
+`PolyCollection` in painter's order (far faces first). On closed, consistently oriented meshes the
+faces turned away from the viewer are culled, so the far side never shows through. Nodal lines are
+thin quads inserted in the same painter's order just after the face they cross: a nearer part of
+the surface hides them as it hides faces. No display and no GPU are needed; a 50,000-face mesh
+renders in a few seconds.
+
+The default view puts the shape upright whatever its file's convention (the shared models mix
++y up and +z up, and the synthetic collection rotates every shape at random): the principal axis
+of the surface's largest spread is vertical, and the viewer looks at its broadest side (see
+`_principal_frame`). An explicit ``view=(elevation, azimuth)`` is matplotlib's ``view_init``,
+with +z up.
+
+The figures are `matplotlib.figure.Figure` objects drawn on the Agg canvas directly, without
+pyplot: no backend is switched and no global figure registry is touched. Every file is written
+through `nodalgraph.output`: checked before any drawing, written whole or not at all.
 """
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from numbers import Real
 from pathlib import Path
 
 import numpy as np
 
-from .errors import NodalError
+from .errors import RenderError
+from .output import output_path, written_atomically
 
 #: Width of the nodal lines, as a fraction of the picture's extent.
 LINE_WIDTH = 0.004
 
+#: The default view's turn away from the principal frame, in degrees (elevation above the
+#: broadest side, azimuth about the vertical axis): enough to show the shape's depth, small
+#: enough that the broad side still faces the viewer.
+DEFAULT_TURN = (15.0, -30.0)
 
-def headless_pyplot():
-    """matplotlib's pyplot on the Agg backend (no display needed), for the studies' figures."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
+#: A skewness below this fraction of the spread cubed is taken as symmetric (the sign of the
+#: axis then follows its largest coordinate): it is rounding, not shape.
+SYMMETRIC_SKEW = 1e-9
 
 
-def _view_frame(view):
+#: Pictures are written at this resolution.
+DPI = 100
+#: The largest picture side (inches) and image side (pixels) accepted: a typo like size=3000 would
+#: otherwise allocate gigabytes in the Agg canvas. 2**15 pixels is below Agg's hard limit of 2**16.
+MAX_SIZE = 100.0
+MAX_PIXELS = 2**15
+
+
+def _matplotlib_frame(view):
     """Unit vectors (right, up, towards the viewer) of matplotlib's (elevation, azimuth) view."""
     elev, azim = np.radians(view[0]), np.radians(view[1])
     eye = np.array([np.cos(elev) * np.cos(azim), np.cos(elev) * np.sin(azim), np.sin(elev)])
     right = np.array([-np.sin(azim), np.cos(azim), 0.0])
     up = np.cross(eye, right)
     return right, up, eye
+
+
+def _principal_frame(mesh):
+    """(right, up, towards the viewer) from the principal axes of the surface's area.
+
+    With the area-weighted second moments of the face centroids about their mean, the axis of
+    largest spread is up, the middle one right and the smallest one points at the viewer, so a
+    tall shape stands and shows its broadest side (a figure is seen from the front or the back,
+    not from the side). Each axis is turned so that the area-weighted third moment along it is
+    negative: the longer, thinner tail of the area points down (a figure's legs, a tree's trunk)
+    and left. The frame then turns by `DEFAULT_TURN`. The result depends only on the surface: the
+    same picture comes out for any rotation of the input (up to the symmetries of the shape).
+    """
+    areas = mesh.face_areas
+    centroids = mesh.vertices[mesh.faces].mean(axis=1)
+    offsets = centroids - areas @ centroids / areas.sum()
+    moments = (offsets * areas[:, None]).T @ offsets / areas.sum()
+    spreads, axes = np.linalg.eigh(moments)
+    up, right = axes[:, 2], axes[:, 1]
+    for k, axis in ((2, up), (1, right)):
+        skew = areas @ (offsets @ axis) ** 3 / areas.sum()
+        if abs(skew) > SYMMETRIC_SKEW * max(spreads[k], 1e-300) ** 1.5:
+            axis *= -np.sign(skew)
+        elif axis[np.argmax(np.abs(axis))] < 0:
+            axis *= -1.0
+    eye = np.cross(right, up)
+    elevation, azimuth = np.radians(DEFAULT_TURN)
+    turned_eye = np.cos(elevation) * (np.cos(azimuth) * eye + np.sin(azimuth) * right)
+    turned_eye += np.sin(elevation) * up
+    turned_right = np.cos(azimuth) * right - np.sin(azimuth) * eye
+    return turned_right, np.cross(turned_eye, turned_right), turned_eye
+
+
+def _view_frame(mesh, view):
+    """The (right, up, towards the viewer) unit vectors of a checked `view` (None: default)."""
+    return _principal_frame(mesh) if view is None else _matplotlib_frame(view)
 
 
 def _outward_sign(mesh) -> float | None:
@@ -55,7 +108,7 @@ def _draw(ax, mesh, face_rgba, view, segments=None, segment_faces=None, cull=Tru
     """Draw faces (RGBA floats) and optional nodal segments ((k, 2, 3) points) on 2-D axes."""
     from matplotlib.collections import PolyCollection
 
-    right, up, eye = _view_frame(view)
+    right, up, eye = _view_frame(mesh, view)
     frame = np.stack([right, up], axis=1)
     screen = mesh.vertices @ frame
     depth = mesh.vertices @ eye
@@ -110,90 +163,60 @@ def _draw(ax, mesh, face_rgba, view, segments=None, segment_faces=None, cull=Tru
 
 
 def _function_rgba(mesh, values, cmap, limit):
-    plt = headless_pyplot()
-    norm = plt.Normalize(-limit, limit)
-    return plt.get_cmap(cmap)(norm(values[mesh.faces].mean(axis=1)))
+    import matplotlib
+
+    colormap = matplotlib.colormaps[cmap] if isinstance(cmap, str) else cmap
+    norm = matplotlib.colors.Normalize(-limit, limit)
+    return colormap(norm(values[mesh.faces].mean(axis=1)))
 
 
-def output_path(path, suffixes: Sequence[str], where: str) -> Path:
-    """`path` checked as a file to write: its suffix, not a folder, a parent that can exist.
-
-    Creates the missing parent folders.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-    suffixes : sequence of str
-        Accepted suffixes, lower case with the dot (".png").
-    where : str
-        The function's name, for the messages.
-
-    Returns
-    -------
-    Path
-
-    Raises
-    ------
-    TypeError
-        `path` is not a path.
-    ValueError
-        Its suffix is not one of `suffixes` (a missing suffix too: matplotlib would silently
-        append one and write another file).
-    OSError
-        `path` is a folder, a parent of it is a file, or its folder cannot be created.
-    """
-    try:
-        path = Path(os.fspath(path))
-    except TypeError:
-        raise TypeError(
-            f"{where}: path must be a str or os.PathLike naming the file to write, got "
-            f"{type(path).__name__}"
-        ) from None
-    if path.is_dir():
-        raise IsADirectoryError(
-            f"{where}: path {str(path)!r} is a folder; give a file name in it ending in "
-            f"{suffixes[0]}"
-        )
-    if path.suffix.lower() not in suffixes:
-        raise ValueError(
-            f"{where}: path {str(path)!r} must end in one of {list(suffixes)}, got "
-            f"{path.suffix or 'no suffix'!r}"
-        )
-    blocker = next((p for p in path.parents if p.exists() and not p.is_dir()), None)
-    if blocker is not None:
-        raise NotADirectoryError(
-            f"{where}: cannot write {str(path)!r}: {str(blocker)!r} is a file, not a folder; "
-            "choose another location"
-        )
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OSError(
-            f"{where}: cannot create the folder of {str(path)!r} ({exc}); choose a writable "
-            "location"
-        ) from None
-    return path
+def _is_integer(value) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
 
 
 def _layout(where, count, columns, view, size, titles):
     """Check the grid options shared by the render functions."""
     if count == 0:
-        raise NodalError(f"{where}: nothing to draw; give at least one function or index")
-    if isinstance(columns, bool) or not isinstance(columns, (int, np.integer)) or columns < 1:
-        raise NodalError(f"{where}: columns must be an integer >= 1, got {columns!r}")
-    try:
-        elevation, azimuth = (float(angle) for angle in view)
-    except (TypeError, ValueError):
-        raise NodalError(
-            f"{where}: view must be a pair (elevation, azimuth) in degrees, got {view!r}"
-        ) from None
-    if not (np.isfinite(elevation) and np.isfinite(azimuth)):
-        raise NodalError(f"{where}: view angles must be finite, got {view!r}")
-    if isinstance(size, bool) or not isinstance(size, Real) or not 0 < size < np.inf:
-        raise NodalError(f"{where}: size must be a positive number of inches, got {size!r}")
-    if titles is not None and (isinstance(titles, str) or len(titles) != count):
-        raise NodalError(
+        raise RenderError(f"{where}: nothing to draw; give at least one function or index")
+    if not _is_integer(columns) or columns < 1:
+        raise RenderError(f"{where}: columns must be an integer >= 1, got {columns!r}")
+    if view is not None:
+        try:
+            if isinstance(view, (str, bytes)) or len(view) != 2:
+                raise TypeError
+            elevation, azimuth = (float(angle) for angle in view)
+        except (TypeError, ValueError):
+            raise RenderError(
+                f"{where}: view must be None (upright, the default) or a pair (elevation, "
+                f"azimuth) in degrees, got {view!r}"
+            ) from None
+        if not (np.isfinite(elevation) and np.isfinite(azimuth)):
+            raise RenderError(f"{where}: view angles must be finite, got {view!r}")
+    if (
+        isinstance(size, (bool, np.bool_))
+        or not isinstance(size, Real)
+        or not 0 < float(size) <= MAX_SIZE
+    ):
+        raise RenderError(
+            f"{where}: size must be a number of inches per picture in (0, {MAX_SIZE:g}], got "
+            f"{size!r}"
+        )
+    if titles is not None and (
+        isinstance(titles, (str, bytes))
+        or not isinstance(titles, Sequence)
+        or len(titles) != count
+        or not all(isinstance(title, str) for title in titles)
+    ):
+        raise RenderError(
             f"{where}: titles must be a list of {count} strings, one a picture, got {titles!r}"
+        )
+    rows = -(-count // min(int(columns), count))
+    pixels = float(size) * DPI
+    if pixels * min(int(columns), count) > MAX_PIXELS or pixels * rows > MAX_PIXELS:
+        raise RenderError(
+            f"{where}: a grid of {rows} x {min(int(columns), count)} pictures of {size!r} inches "
+            f"is more than {MAX_PIXELS} pixels wide or high at {DPI} dpi; lower size or draw "
+            "fewer pictures"
         )
 
 
@@ -203,47 +226,50 @@ def _check_cmap(where, cmap) -> None:
     if isinstance(cmap, matplotlib.colors.Colormap):
         return
     if not isinstance(cmap, str) or cmap not in matplotlib.colormaps:
-        raise NodalError(
+        raise RenderError(
             f"{where}: cmap must be a matplotlib colormap or its name (e.g. 'coolwarm'), got "
             f"{cmap!r}"
         )
 
 
-def _spectrum_indices(where, spectrum, indices, first: int) -> list:
+def _spectrum_indices(where, spectrum, indices, first: int) -> list[int]:
     """Check the spectrum and 1-based indices of the spectrum renderers (default: 15 from
     `first` on, as many as the spectrum holds)."""
     from .eigen import Spectrum
 
     if not isinstance(spectrum, Spectrum):
-        raise NodalError(
+        raise RenderError(
             f"{where}: spectrum must be a Spectrum (ng.eigensolve), got {type(spectrum).__name__}"
         )
     if indices is None:
         return list(range(first, min(first + 14, spectrum.k) + 1))
     if isinstance(indices, (str, bytes)) or not isinstance(indices, (Sequence, range, np.ndarray)):
-        raise NodalError(
+        raise RenderError(
             f"{where}: indices must be a sequence of 1-based eigenfunction indices, got {indices!r}"
         )
-    return list(indices)
+    indices = list(np.asarray(indices).ravel()) if isinstance(indices, np.ndarray) else indices
+    for i in indices:
+        if not _is_integer(i) or not 1 <= i <= spectrum.k:
+            raise RenderError(
+                f"{where}: indices must be 1-based eigenfunction indices in 1..{spectrum.k} (the "
+                f"spectrum's k), got {i!r}"
+            )
+    return [int(i) for i in indices]
 
 
 def _grid(count, columns, size):
-    plt = headless_pyplot()
+    from matplotlib.figure import Figure
+
     columns = max(1, min(columns, count))
     rows = -(-count // columns)
-    fig = plt.figure(figsize=(size * columns, size * rows))
+    fig = Figure(figsize=(size * columns, size * rows))
     return fig, rows, columns
 
 
-def _save(fig, path: Path) -> Path:
-    plt = headless_pyplot()
-    try:
+def _save(fig, path: Path, where: str) -> Path:
+    with written_atomically(path, where) as partial:
         fig.tight_layout()
-        fig.savefig(path, dpi=100)
-    except OSError as exc:
-        raise OSError(f"cannot write {str(path)!r} ({exc}); choose a writable location") from None
-    finally:
-        plt.close(fig)
+        fig.savefig(partial, dpi=DPI, format=path.suffix[1:].lower())
     return path
 
 
@@ -260,10 +286,10 @@ def render_functions(
     path,
     *,
     titles=None,
-    columns=4,
-    view=(20, -60),
+    columns: int = 4,
+    view=None,
     cmap="coolwarm",
-    size=3.0,
+    size: float = 3.0,
     nodal_lines: bool = True,
 ) -> Path:
     """A grid of pictures of vertex functions on a mesh, written as a PNG file.
@@ -271,18 +297,20 @@ def render_functions(
     Parameters
     ----------
     mesh : Mesh
-    functions : array_like, shape (n_vertices, m)
-        One column a picture; each is drawn with a colour scale symmetric about 0 (blue negative,
+    functions : array_like, shape (n_vertices,) or (n_vertices, m)
+        One column a picture; each is drawn with a color scale symmetric about 0 (blue negative,
         red positive, as in Reuter et al. 2009).
     path : str or Path
-        The PNG file to write.
+        The picture to write (PNG, or another format matplotlib writes, by the suffix).
     titles : list of str, optional
     columns : int
-    view : (elevation, azimuth)
-        In degrees, as matplotlib's ``view_init``.
-    cmap : str
+    view : None or (elevation, azimuth)
+        None: upright, the principal axis of the surface's largest spread vertical, seen from its
+        broadest side (see the module's docstring). A pair: degrees, as matplotlib's
+        ``view_init`` (+z up).
+    cmap : str or matplotlib Colormap
     size : float
-        Inches per picture.
+        Inches per picture (at most `MAX_SIZE`).
     nodal_lines : bool
         Draw the zero set of each function (its P1 nodal set, `nodalgraph.nodal_set`) in black.
 
@@ -292,32 +320,31 @@ def render_functions(
 
     Raises
     ------
-    NodalError
+    RenderError
         `mesh` not a Mesh, `functions` not finite real values of shape (n_vertices, m) with
-        m >= 1, bad `titles`, `columns`, `view` or `size`.
-    ValueError, TypeError, OSError
-        See `output_path`.
+        m >= 1, bad `titles`, `columns`, `view`, `cmap`, `size` or `path` (see
+        `nodalgraph.output.output_path`), or the file cannot be written. Nothing is written then.
     """
     from .mesh import Mesh
     from .nodal import nodal_set
 
     where = "render_functions"
     if not isinstance(mesh, Mesh):
-        raise NodalError(f"{where}: mesh must be a nodalgraph.Mesh, got {type(mesh).__name__}")
+        raise RenderError(f"{where}: mesh must be a nodalgraph.Mesh, got {type(mesh).__name__}")
     try:
         functions = np.asarray(functions)
-        if np.iscomplexobj(functions):
-            raise TypeError("complex values")
+        if np.iscomplexobj(functions) or functions.dtype.kind not in "biuf":
+            raise TypeError(f"dtype {functions.dtype}")
         functions = functions.astype(np.float64)
     except (TypeError, ValueError) as exc:
-        raise NodalError(
+        raise RenderError(
             f"{where}: functions must be real numbers, one a vertex ({mesh.n_vertices},) or "
             f"({mesh.n_vertices}, m), got {type(functions).__name__} ({exc})"
         ) from None
     if functions.ndim == 1:
         functions = functions[:, None]
     if functions.ndim != 2 or functions.shape[0] != mesh.n_vertices:
-        raise NodalError(
+        raise RenderError(
             f"{where}: functions must have shape ({mesh.n_vertices},) or ({mesh.n_vertices}, m), "
             f"one value a vertex, got shape {functions.shape}"
         )
@@ -326,7 +353,7 @@ def render_functions(
     _check_cmap(where, cmap)
     bad = np.flatnonzero(~np.isfinite(functions).all(axis=1))
     if bad.size:
-        raise NodalError(
+        raise RenderError(
             f"{where}: functions are NaN or infinite at {bad.size} vertices, e.g. "
             f"{bad[:5].tolist()}"
         )
@@ -335,15 +362,19 @@ def render_functions(
     for i in range(count):
         ax = fig.add_subplot(rows, columns, i + 1)
         values = functions[:, i]
-        limit = np.abs(values).max() or 1.0
+        # Scaled to the largest magnitude first: the nodal set and the colors of f and c f are
+        # the same for every c > 0, and values near the float limits neither overflow nor vanish.
+        limit = np.abs(values).max()
+        if limit > 0:
+            values = values / limit
         segments = faces = None
         if nodal_lines and values.any():  # a zero function has no nodal lines to draw
             nodal = nodal_set(mesh, values)
             segments, faces = nodal.points[nodal.segments], nodal.segment_faces
-        _draw(ax, mesh, _function_rgba(mesh, values, cmap, limit), view, segments, faces)
+        _draw(ax, mesh, _function_rgba(mesh, values, cmap, 1.0), view, segments, faces)
         if titles is not None:
             ax.set_title(titles[i], fontsize=9)
-    return _save(fig, path)
+    return _save(fig, path, where)
 
 
 def render_segmentations(
@@ -353,7 +384,7 @@ def render_segmentations(
     titles=None,
     colors: str = "sign",
     columns: int = 5,
-    view=(20, -60),
+    view=None,
     size: float = 3.0,
     nodal_lines: bool = True,
 ) -> Path:
@@ -366,7 +397,7 @@ def render_segmentations(
     titles : list of str, optional
         Default: "i = <index>, <n> domains" for decompositions.
     colors : {"sign", "domain"}
-        Blue negative / red positive (the paper's colours), or one colour a segment; segmentations
+        Blue negative / red positive (the paper's colors), or one color a segment; segmentations
         without signs (overlays) are drawn by segment.
     columns, view, size
         As in `render_functions`.
@@ -379,27 +410,31 @@ def render_segmentations(
 
     Raises
     ------
-    NodalError
+    RenderError
         Items that are not segmentations, none at all, an unknown `colors`, bad `titles`,
-        `columns`, `view` or `size`.
-    ValueError, TypeError, OSError
-        See `output_path`.
+        `columns`, `view`, `size` or `path`, or the file cannot be written.
     """
     from .nodal import NodalDecomposition
-    from .segmentation import _as_segmentation, segment_colors
+    from .segmentation import CutMesh, Segmentation, as_segmentation, segment_colors
 
     where = "render_segmentations"
     if isinstance(segmentations, (str, bytes)) or not isinstance(segmentations, Sequence):
-        raise NodalError(
+        raise RenderError(
             f"{where}: segmentations must be a list of NodalDecomposition, Segmentation or "
             f"CutMesh values, got {type(segmentations).__name__}"
         )
     items = list(segmentations)
+    for n, item in enumerate(items):
+        if not isinstance(item, (NodalDecomposition, Segmentation, CutMesh)):
+            raise RenderError(
+                f"{where}: segmentations[{n}] must be a NodalDecomposition, Segmentation or "
+                f"CutMesh, got {type(item).__name__}"
+            )
     _layout(where, len(items), columns, view, size, titles)
-    resolved = [_as_segmentation(item) for item in items]
-    if colors not in ("sign", "domain"):
-        raise NodalError(f"{where}: colors must be 'sign' or 'domain', got {colors!r}")
+    if not isinstance(colors, str) or colors not in ("sign", "domain"):
+        raise RenderError(f"{where}: colors must be 'sign' or 'domain', got {colors!r}")
     path = _image_path(path, where)
+    resolved = [as_segmentation(item) for item in items]
     fig, rows, columns = _grid(len(items), columns, size)
     for n, (item, segmentation) in enumerate(zip(items, resolved, strict=True)):
         ax = fig.add_subplot(rows, columns, n + 1)
@@ -415,10 +450,21 @@ def render_segmentations(
             ax.set_title(titles[n], fontsize=9)
         elif isinstance(item, NodalDecomposition):
             ax.set_title(f"i = {item.index}, {item.n_domains} domains", fontsize=9)
-    return _save(fig, path)
+    return _save(fig, path, where)
 
 
-def render_nodal_domains(spectrum, path, *, indices=None, colors: str = "sign", **options) -> Path:
+def render_nodal_domains(
+    spectrum,
+    path,
+    *,
+    indices=None,
+    colors: str = "sign",
+    titles=None,
+    columns: int = 5,
+    view=None,
+    size: float = 3.0,
+    nodal_lines: bool = True,
+) -> Path:
     """The nodal domains of several eigenfunctions of a spectrum, as a grid (Figures 7, 8).
 
     Parameters
@@ -428,8 +474,8 @@ def render_nodal_domains(spectrum, path, *, indices=None, colors: str = "sign", 
     indices : sequence of int, optional
         1-based eigenfunction indices; default the first 15 (``1..min(15, k)``).
     colors : {"sign", "domain"}
-    **options
-        Passed to `render_segmentations` (columns, view, size, nodal_lines).
+    titles, columns, view, size, nodal_lines
+        As in `render_segmentations`.
 
     Returns
     -------
@@ -437,32 +483,46 @@ def render_nodal_domains(spectrum, path, *, indices=None, colors: str = "sign", 
 
     Raises
     ------
-    NodalError
-        `spectrum` not a Spectrum, indices that are not integers in ``1..k``, and the errors of
-        `render_segmentations`.
-    TypeError
-        An unknown option.
+    RenderError
+        `spectrum` not a Spectrum, indices that are not integers in ``1..k`` or none at all, and
+        the errors of `render_segmentations`.
     """
     from .nodal import nodal_domains
 
     where = "render_nodal_domains"
     indices = _spectrum_indices(where, spectrum, indices, 1)
-    unknown = set(options) - {"columns", "view", "size", "nodal_lines", "titles"}
-    if unknown:
-        raise TypeError(
-            f"{where}: unknown options {sorted(unknown)}; it takes columns, view, size, "
-            "nodal_lines and titles"
-        )
     if not indices:
-        raise NodalError(f"{where}: indices is empty; give at least one eigenfunction index")
+        raise RenderError(f"{where}: indices is empty; give at least one eigenfunction index")
+    _layout(where, len(indices), columns, view, size, titles)
+    if not isinstance(colors, str) or colors not in ("sign", "domain"):
+        raise RenderError(f"{where}: colors must be 'sign' or 'domain', got {colors!r}")
+    _image_path(path, where)
     decompositions = [nodal_domains(spectrum, i) for i in indices]
-    return render_segmentations(decompositions, path, colors=colors, **options)
+    return render_segmentations(
+        decompositions,
+        path,
+        colors=colors,
+        titles=titles,
+        columns=columns,
+        view=view,
+        size=size,
+        nodal_lines=nodal_lines,
+    )
 
 
-def render_eigenfunctions(spectrum, path, *, indices=None, cmap="coolwarm", **options) -> Path:
-    """Colour maps of eigenfunctions and nodal lines in a grid (Reuter et al. 2009, Figure 10).
+def render_eigenfunctions(
+    spectrum,
+    path,
+    *,
+    indices=None,
+    cmap="coolwarm",
+    columns: int = 5,
+    view=None,
+    size: float = 3.0,
+) -> Path:
+    """Color maps of eigenfunctions and nodal lines in a grid (Reuter et al. 2009, Figure 10).
 
-    The colours are the values at the mesh vertices; the nodal lines are those of
+    The colors are the values at the mesh vertices; the nodal lines are those of
     `nodalgraph.nodal_domains` (for P2/P3 operators, of the interpolant on the DOF mesh, so they
     follow the higher-order function rather than its vertex values).
 
@@ -472,9 +532,9 @@ def render_eigenfunctions(spectrum, path, *, indices=None, cmap="coolwarm", **op
     path : str or Path
     indices : sequence of int, optional
         1-based eigenfunction indices; default ``2..min(16, k)``.
-    cmap : str
-    **options
-        ``columns``, ``view``, ``size`` as in `render_functions`.
+    cmap : str or matplotlib Colormap
+    columns, view, size
+        As in `render_functions`.
 
     Returns
     -------
@@ -482,30 +542,18 @@ def render_eigenfunctions(spectrum, path, *, indices=None, cmap="coolwarm", **op
 
     Raises
     ------
-    NodalError
+    RenderError
         `spectrum` not a Spectrum, indices that are not integers in ``1..k``, none at all, bad
-        `columns`, `view` or `size`.
-    TypeError
-        An unknown option.
-    ValueError, OSError
-        See `output_path`.
+        `cmap`, `columns`, `view`, `size` or `path`, or the file cannot be written.
     """
     from .nodal import nodal_domains
 
     where = "render_eigenfunctions"
     indices = _spectrum_indices(where, spectrum, indices, 2)
-    columns = options.pop("columns", 5)
-    view = options.pop("view", (20, -60))
-    size = options.pop("size", 3.0)
-    if options:
-        raise TypeError(
-            f"{where}: unknown options {sorted(options)}; it takes indices, cmap, columns, view "
-            "and size"
-        )
     _layout(where, len(indices), columns, view, size, None)
     _check_cmap(where, cmap)
-    decompositions = [nodal_domains(spectrum, i) for i in indices]
     path = _image_path(path, where)
+    decompositions = [nodal_domains(spectrum, i) for i in indices]
     mesh = spectrum.operator.mesh
     fig, rows, columns = _grid(len(indices), columns, size)
     for n, (i, decomposition) in enumerate(zip(indices, decompositions, strict=True)):
@@ -514,7 +562,7 @@ def render_eigenfunctions(spectrum, path, *, indices=None, cmap="coolwarm", **op
         nodal = decomposition.nodal_set
         faces = np.asarray(decomposition.parent_face)[nodal.segment_faces]
         ax = fig.add_subplot(rows, columns, n + 1)
-        rgba = _function_rgba(mesh, values, cmap, limit)
+        rgba = _function_rgba(mesh, values / limit, cmap, 1.0)
         _draw(ax, mesh, rgba, view, nodal.points[nodal.segments], faces)
         ax.set_title(f"i = {i}, lambda = {spectrum.eigenvalues[i - 1]:.4g}", fontsize=9)
-    return _save(fig, path)
+    return _save(fig, path, where)

@@ -33,6 +33,7 @@ from .nodal import (
 
 __all__ = [
     "CutMesh",
+    "as_segmentation",
     "Segmentation",
     "compose_segmentation",
     "cut_along_nodal_lines",
@@ -531,7 +532,7 @@ def segment_colors(segmentation, colors: str = "domain") -> np.ndarray:
     NodalError
         Unknown `colors`, or "sign" for a segmentation without signs.
     """
-    segmentation = _as_segmentation(segmentation)
+    segmentation = as_segmentation(segmentation)
     labels = segmentation.face_labels
     rgba = np.empty((labels.size, 4), dtype=np.uint8)
     rgba[:, 3] = 255
@@ -554,7 +555,23 @@ def segment_colors(segmentation, colors: str = "domain") -> np.ndarray:
     return rgba
 
 
-def _as_segmentation(item) -> Segmentation:
+def as_segmentation(item) -> Segmentation:
+    """The per-face `Segmentation` of a segmentation, a decomposition or a cut mesh.
+
+    Parameters
+    ----------
+    item : Segmentation, NodalDecomposition or CutMesh
+
+    Returns
+    -------
+    Segmentation
+        `item` itself, ``nodal_segmentation(item)`` or ``item.segmentation()``.
+
+    Raises
+    ------
+    NodalError
+        Anything else.
+    """
     if isinstance(item, Segmentation):
         return item
     if isinstance(item, NodalDecomposition):
@@ -584,23 +601,19 @@ def write_ply(segmentation, path, *, colors: str = "domain") -> Path:
     ------
     NodalError
         See `segment_colors`.
-    ValueError, TypeError, OSError
+    RenderError
         A path that does not end in ``.ply``, is a folder, lies under a file or cannot be
-        written (see `nodalgraph.render.output_path`).
+        written (see `nodalgraph.output.output_path`); nothing is written then.
     """
     import trimesh
 
-    from .render import output_path
+    from .output import output_path, written_atomically
 
-    segmentation = _as_segmentation(segmentation)
+    segmentation = as_segmentation(segmentation)
     rgba = segment_colors(segmentation, colors)
     path = output_path(path, [".ply"], "write_ply")
     mesh = segmentation.mesh
     out = trimesh.Trimesh(mesh.vertices, mesh.faces, face_colors=rgba, process=False)
-    try:
-        out.export(path, file_type="ply")
-    except OSError as exc:
-        raise OSError(
-            f"write_ply: cannot write {str(path)!r} ({exc}); choose a writable location"
-        ) from None
+    with written_atomically(path, "write_ply") as partial:
+        out.export(partial, file_type="ply")
     return path

@@ -14,63 +14,114 @@ them.
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
-from .errors import MeshError, NodalError
+from .errors import NodalError
 from .mesh import Mesh
 
 __all__ = [
+    "SegmentationErrors",
     "consistency_errors",
     "cut_discrepancy",
     "cut_edges",
+    "match_labels",
     "rand_index",
     "segmentation_errors",
 ]
 
+#: The largest magnitude of a float label taken as an integer: beyond 2**53 neighbouring
+#: integers share one float64, so a float label there no longer names one segment.
+EXACT_FLOAT_INTEGER = 2.0**53
 
-def _labels(labels, name: str) -> np.ndarray:
-    array = np.asarray(labels)
+
+def _codes(labels, name: str) -> np.ndarray:
+    """Segment codes 0..m-1 of one label per face (labels are names: only equality matters).
+
+    Integer and boolean labels are taken as they are, float labels only where they are integers
+    within +-2**53 (what a float64 names exactly): a float label like 0.5, 1e300, inf or NaN is
+    an error, not a segment, so a cast can never merge or invent segments.
+    """
+    if isinstance(labels, np.ma.MaskedArray) and np.ma.is_masked(labels):
+        raise NodalError(
+            f"{name} is a masked array with masked entries; a segmentation labels every face: "
+            "fill the masked faces with a label of their own (e.g. labels.filled(-1))"
+        )
+    try:
+        array = np.asarray(labels)
+    except (TypeError, ValueError) as exc:
+        raise NodalError(
+            f"{name} must be a 1-D array of integer labels, one per face ({exc})"
+        ) from None
     if array.ndim != 1 or array.size == 0:
         raise NodalError(
             f"{name} must be a non-empty 1-D array of one label per face, got shape {array.shape}"
         )
-    if not np.issubdtype(array.dtype, np.integer):
-        if not np.issubdtype(array.dtype, np.floating) or np.any(array != np.round(array)):
-            raise NodalError(f"{name} must hold integer labels, got dtype {array.dtype}")
-    return array.astype(np.int64)
+    if array.dtype.kind == "f":
+        bad = ~np.isfinite(array) | (np.abs(array) > EXACT_FLOAT_INTEGER)
+        bad[~bad] = array[~bad] != np.round(array[~bad])
+        if bad.any():
+            first = np.flatnonzero(bad)
+            raise NodalError(
+                f"{name} must hold integer labels; {first.size} of {array.size} are not integers "
+                f"within +-2**53 (NaN, infinite, fractional or too large), e.g. "
+                f"{array[first[:3]].tolist()} at faces {first[:3].tolist()}"
+            )
+    elif array.dtype.kind not in "iub":
+        raise NodalError(f"{name} must hold integer labels, got dtype {array.dtype}")
+    return np.unique(array, return_inverse=True)[1].ravel()
+
+
+def _weights(weights, n: int) -> np.ndarray:
+    """Face weights checked, scaled so that the largest is 1 (every measure is invariant under
+    scaling the weights; the scaling keeps squares of weights like 1e200 finite)."""
+    if weights is None:
+        return np.ones(n)
+    message = f"weights must be {n} finite non-negative numbers, not all zero (one per face)"
+    try:
+        w = np.asarray(weights)
+        if w.dtype.kind not in "biuf":
+            raise TypeError(f"dtype {w.dtype}")
+        w = w.astype(np.float64)
+    except (TypeError, ValueError) as exc:
+        raise NodalError(f"{message}, got {type(weights).__name__} ({exc})") from None
+    if w.shape != (n,):
+        raise NodalError(f"{message}, got shape {w.shape}")
+    bad = np.flatnonzero(~np.isfinite(w) | (w < 0))
+    if bad.size:
+        raise NodalError(
+            f"{message}; {bad.size} are negative, NaN or infinite, e.g. at faces {bad[:3].tolist()}"
+        )
+    largest = w.max()
+    if largest == 0:
+        raise NodalError(f"{message}; all are zero")
+    return w / largest
 
 
 def _pair(first, second, weights):
-    a = _labels(first, "first")
-    b = _labels(second, "second")
+    a = _codes(first, "first")
+    b = _codes(second, "second")
     if a.size != b.size:
         raise NodalError(
             f"the two segmentations label different numbers of faces: first has {a.size}, "
             f"second has {b.size}; both must label the faces of the same mesh"
         )
-    if weights is None:
-        w = np.ones(a.size)
-    else:
-        w = np.asarray(weights, dtype=np.float64)
-        if w.shape != a.shape or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
-            raise NodalError(
-                f"weights must be {a.size} finite non-negative numbers, not all zero (one per "
-                f"face), got shape {w.shape}"
-            )
-    return a, b, w
+    return a, b, _weights(weights, a.size)
 
 
 def _contingency(a: np.ndarray, b: np.ndarray, w: np.ndarray):
     """The sparse contingency table and its row and column sums (weights of the segments)."""
-    _, rows = np.unique(a, return_inverse=True)
-    _, cols = np.unique(b, return_inverse=True)
-    table = sp.coo_matrix((w, (rows, cols))).tocsr()  # tocsr sums the duplicate cells
+    table = sp.coo_matrix((w, (a, b))).tocsr()  # tocsr sums the duplicate cells
+    # Faces of weight 0 would leave explicit zero cells, and segments of weight 0 then divide
+    # 0 by 0 in the consistency errors: a face of no weight takes no part in any measure.
+    table.eliminate_zeros()
     return table, np.asarray(table.sum(axis=1)).ravel(), np.asarray(table.sum(axis=0)).ravel()
 
 
-def rand_index(first, second, weights=None) -> float:
+def rand_index(first, second, *, weights=None) -> float:
     """The Rand index: the fraction of face pairs on which two segmentations agree.
 
     A pair agrees when both segmentations put its faces in one segment, or both in different
@@ -79,20 +130,25 @@ def rand_index(first, second, weights=None) -> float:
     Parameters
     ----------
     first, second : array_like of int, shape (n_faces,)
-        Segment labels per face.
+        Segment labels per face: names, of which only equality matters (integers, booleans, or
+        floats holding integers; see Raises).
     weights : array_like, shape (n_faces,), optional
         Face weights; the pair ``(f, g)``, ``f != g``, weighs ``w_f w_g``. Default: all 1 (the
-        plain count of pairs, which equals ``sklearn.metrics.rand_score``).
+        plain count of pairs, which equals ``sklearn.metrics.rand_score``). Only their ratios
+        matter.
 
     Returns
     -------
     float
-        In [0, 1]; 1 when the segmentations are equal up to relabelling.
+        In [0, 1]; 1 when the segmentations are equal up to relabelling. Symmetric in `first`
+        and `second`.
 
     Raises
     ------
     NodalError
-        Labels not 1-D integers, of different lengths, or bad weights.
+        Labels that are not a non-empty 1-D array of integers (a float label that is NaN,
+        infinite, fractional or beyond 2**53; a masked entry; strings), of different lengths,
+        or weights that are not finite, non-negative and not all zero, one per face.
 
     Notes
     -----
@@ -113,7 +169,7 @@ def _rand_index(contingency, w: np.ndarray) -> float:
     return float(1.0 - max(disagree, 0.0) / total)
 
 
-def consistency_errors(first, second, weights=None) -> tuple[float, float]:
+def consistency_errors(first, second, *, weights=None) -> tuple[float, float]:
     """The global and local consistency errors (GCE, LCE) of two segmentations.
 
     With ``R(S, f)`` the segment of ``S`` holding face ``f``, the local refinement error is
@@ -129,6 +185,7 @@ def consistency_errors(first, second, weights=None) -> tuple[float, float]:
     Parameters
     ----------
     first, second : array_like of int, shape (n_faces,)
+        As in `rand_index`.
     weights : array_like, shape (n_faces,), optional
         Face weights (sizes ``|.|`` and the average over faces become weighted). Default: 1.
 
@@ -164,6 +221,22 @@ def _consistency_errors(contingency, w: np.ndarray) -> tuple[float, float]:
     return float(gce), float(lce)
 
 
+def _checked_mesh(mesh, where: str) -> Mesh:
+    if not isinstance(mesh, Mesh):
+        raise NodalError(f"{where}: mesh must be a nodalgraph Mesh, got {type(mesh).__name__}")
+    return mesh
+
+
+def _face_codes(mesh: Mesh, labels, name: str, where: str) -> np.ndarray:
+    codes = _codes(labels, name)
+    if codes.size != mesh.n_faces:
+        raise NodalError(
+            f"{where}: {name} has {codes.size} labels for a mesh of {mesh.n_faces} faces "
+            f"({mesh.name}); pass one label per face"
+        )
+    return codes
+
+
 def cut_edges(mesh: Mesh, labels) -> np.ndarray:
     """The interior edges whose two faces carry different labels: the cuts of a segmentation.
 
@@ -171,6 +244,7 @@ def cut_edges(mesh: Mesh, labels) -> np.ndarray:
     ----------
     mesh : Mesh
     labels : array_like of int, shape (n_faces,)
+        As in `rand_index`.
 
     Returns
     -------
@@ -180,20 +254,15 @@ def cut_edges(mesh: Mesh, labels) -> np.ndarray:
     Raises
     ------
     NodalError
-        Labels not one integer per face of `mesh`.
-    MeshError
-        `mesh` not a Mesh.
+        `mesh` not a Mesh, or labels not one integer per face of `mesh`.
     """
-    if not isinstance(mesh, Mesh):
-        raise MeshError(f"mesh must be a nodalgraph Mesh, got {type(mesh).__name__}")
-    labels = _labels(labels, "labels")
-    if labels.size != mesh.n_faces:
-        raise NodalError(
-            f"labels: {labels.size} labels for a mesh of {mesh.n_faces} faces ({mesh.name}); "
-            "pass one label per face"
-        )
+    mesh = _checked_mesh(mesh, "cut_edges")
+    return _cut_edges(mesh, _face_codes(mesh, labels, "labels", "cut_edges"))
+
+
+def _cut_edges(mesh: Mesh, codes: np.ndarray) -> np.ndarray:
     edge_of_side = mesh.face_edges.ravel()
-    label_of_side = np.repeat(labels, 3)
+    label_of_side = np.repeat(codes, 3)
     low = np.full(mesh.n_edges, np.iinfo(np.int64).max)
     high = np.full(mesh.n_edges, np.iinfo(np.int64).min)
     np.minimum.at(low, edge_of_side, label_of_side)
@@ -219,7 +288,7 @@ def _average_radius(mesh: Mesh) -> float:
     return float(areas @ np.linalg.norm(centroids - centre, axis=1) / areas.sum())
 
 
-def cut_discrepancy(mesh: Mesh, first, second) -> float:
+def cut_discrepancy(first, second, *, mesh: Mesh) -> float:
     """The cut discrepancy: how far the cuts of two segmentations lie from each other.
 
     Chen et al. 2009, Section 4.1: with ``C1``, ``C2`` the cut curves and ``d_G`` the geodesic
@@ -229,21 +298,22 @@ def cut_discrepancy(mesh: Mesh, first, second) -> float:
 
     Parameters
     ----------
-    mesh : Mesh
     first, second : array_like of int, shape (n_faces,)
+        As in `rand_index`.
+    mesh : Mesh
+        The mesh whose faces both segmentations label (keyword-only, as for every measure the
+        labels come first).
 
     Returns
     -------
     float
         0 when the cuts coincide, or when neither segmentation has a cut; NaN when exactly one
-        has none (the distance to an empty set is undefined).
+        has none (the distance to an empty set is undefined). Symmetric in `first` and `second`.
 
     Raises
     ------
     NodalError
-        Labels not one integer per face of `mesh`.
-    MeshError
-        `mesh` not a Mesh.
+        `mesh` not a Mesh, or labels not one integer per face of `mesh`.
 
     Notes
     -----
@@ -256,7 +326,16 @@ def cut_discrepancy(mesh: Mesh, first, second) -> float:
     of several components a cut in a component the other segmentation does not cut is infinitely
     far, and the result is infinite.
     """
-    cuts = [cut_edges(mesh, first), cut_edges(mesh, second)]
+    mesh = _checked_mesh(mesh, "cut_discrepancy")
+    codes = [
+        _face_codes(mesh, labels, name, "cut_discrepancy")
+        for name, labels in (("first", first), ("second", second))
+    ]
+    return _cut_discrepancy(mesh, *codes)
+
+
+def _cut_discrepancy(mesh: Mesh, first: np.ndarray, second: np.ndarray) -> float:
+    cuts = [_cut_edges(mesh, first), _cut_edges(mesh, second)]
     empty = [c.size == 0 for c in cuts]
     if all(empty):
         return 0.0
@@ -272,21 +351,48 @@ def cut_discrepancy(mesh: Mesh, first, second) -> float:
     return float(sum(directed) / _average_radius(mesh))
 
 
-def segmentation_errors(first, second, mesh: Mesh | None = None, weights=None) -> dict:
+@dataclass(frozen=True)
+class SegmentationErrors:
+    """Every benchmark measure between two segmentations, as distances (0 = identical).
+
+    Attributes
+    ----------
+    rand_index : float
+        ``1 - RI`` (`rand_index`).
+    gce, lce : float
+        The global and local consistency errors (`consistency_errors`).
+    cut_discrepancy : float or None
+        `cut_discrepancy`; None when no mesh was given.
+    """
+
+    rand_index: float
+    gce: float
+    lce: float
+    cut_discrepancy: float | None = None
+
+    def to_dict(self) -> dict:
+        """The measures by name (without the cut discrepancy when there is none)."""
+        out = asdict(self)
+        if self.cut_discrepancy is None:
+            del out["cut_discrepancy"]
+        return out
+
+
+def segmentation_errors(first, second, *, mesh: Mesh | None = None, weights=None):
     """Every benchmark measure between two segmentations, as distances (0 = identical).
 
     Parameters
     ----------
     first, second : array_like of int, shape (n_faces,)
+        As in `rand_index`.
     mesh : Mesh, optional
-        Needed for the cut discrepancy (left out without it).
+        Needed for the cut discrepancy (None without it).
     weights : array_like, optional
         Face weights for the Rand index and the consistency errors (see `rand_index`).
 
     Returns
     -------
-    dict
-        ``rand_index`` (as ``1 - RI``), ``gce``, ``lce`` and, with a mesh, ``cut_discrepancy``.
+    SegmentationErrors
 
     Raises
     ------
@@ -296,7 +402,59 @@ def segmentation_errors(first, second, mesh: Mesh | None = None, weights=None) -
     a, b, w = _pair(first, second, weights)
     contingency = _contingency(a, b, w)
     gce, lce = _consistency_errors(contingency, w)
-    result = {"rand_index": 1.0 - _rand_index(contingency, w), "gce": gce, "lce": lce}
+    cut = None
     if mesh is not None:
-        result["cut_discrepancy"] = cut_discrepancy(mesh, first, second)
-    return result
+        mesh = _checked_mesh(mesh, "segmentation_errors")
+        if a.size != mesh.n_faces:
+            raise NodalError(
+                f"segmentation_errors: {a.size} labels for a mesh of {mesh.n_faces} faces "
+                f"({mesh.name}); pass one label per face"
+            )
+        cut = _cut_discrepancy(mesh, a, b)
+    return SegmentationErrors(1.0 - _rand_index(contingency, w), gce, lce, cut)
+
+
+def match_labels(first, second, *, weights=None) -> tuple[np.ndarray, float]:
+    """Rename the labels of `second` to agree best with `first`, and the agreement reached.
+
+    The renaming maximises the total weight of faces whose labels agree over one-to-one
+    matchings of the labels: an assignment problem on the contingency table, solved exactly
+    (Hungarian method, Kuhn 1955; `scipy.optimize.linear_sum_assignment`).
+
+    Parameters
+    ----------
+    first, second : array_like of int, shape (n_faces,)
+        As in `rand_index`; `first` is the reference.
+    weights : array_like, optional
+        Face weights (e.g. areas); default 1.
+
+    Returns
+    -------
+    matched : ndarray of int64
+        `second` renamed: a label matched to a label of `first` takes its name; unmatched labels
+        (when `second` has more) get new names above the largest of `first`. Read-only.
+    agreement : float
+        Weighted fraction of faces whose matched label equals the label of `first`, in [0, 1].
+
+    Raises
+    ------
+    NodalError
+        As `rand_index`.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    reference, _, w = _pair(first, second, weights)
+    names = np.unique(np.asarray(first))
+    codes = _codes(second, "second")
+    overlap = _contingency(codes, reference, w)[0].toarray()
+    rows, cols = linear_sum_assignment(overlap, maximize=True)
+    # Labels of `first` are integers (or integral floats within 2**53): int64 names them.
+    ref_names = names.astype(np.int64)
+    new_names = np.empty(overlap.shape[0], dtype=np.int64)
+    unmatched = np.setdiff1d(np.arange(overlap.shape[0]), rows)
+    new_names[rows] = ref_names[cols]
+    new_names[unmatched] = ref_names.max() + 1 + np.arange(unmatched.size)
+    agreement = min(overlap[rows, cols].sum() / w.sum(), 1.0)
+    matched = new_names[codes]
+    matched.flags.writeable = False
+    return matched, float(agreement)

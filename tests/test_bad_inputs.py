@@ -14,7 +14,7 @@ import pytest
 import scipy.sparse as sp
 
 import nodalgraph as ng
-from nodalgraph.errors import MeshError, NodalError, OperatorError
+from nodalgraph.errors import MeshError, NodalError, OperatorError, RenderError
 
 ONE_TRIANGLE = (np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]]))
 
@@ -451,11 +451,11 @@ def _blocked_paths(tmp_path, suffix):
     a_file = tmp_path / "a_file"
     a_file.write_text("")
     return [
-        (tmp_path, IsADirectoryError, "is a folder; give a file name in it ending in"),
-        (a_file / f"x{suffix}", NotADirectoryError, "a_file' is a file, not a folder"),
-        (tmp_path / "picture", ValueError, "must end in one of .* got 'no suffix'"),
-        (tmp_path / "picture.stl", ValueError, "must end in one of .* got '.stl'"),
-        (None, TypeError, "path must be a str or os.PathLike .* got NoneType"),
+        (tmp_path, RenderError, "is a folder; give a file name in it ending in"),
+        (a_file / f"x{suffix}", RenderError, "a_file' is a file, not a folder"),
+        (tmp_path / "picture", RenderError, "must end in one of .* got 'no suffix'"),
+        (tmp_path / "picture.stl", RenderError, "must end in one of .* got '.stl'"),
+        (None, RenderError, "path must be a str or os.PathLike .* got NoneType"),
     ]
 
 
@@ -474,9 +474,18 @@ def test_write_ply_under_a_file_deeper_down(tmp_path, decomposition):
     # No one, root included, can make a folder inside a regular file.
     a_file = tmp_path / "a_file"
     a_file.write_text("")
-    with pytest.raises(OSError, match="write_ply: cannot write .*a_file' is a file, not a folder"):
+    with pytest.raises(RenderError, match="write_ply: cannot write .*a_file' is a file, not a"):
         ng.write_ply(decomposition, a_file / "sub" / "deeper" / "x.ply")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_write_ply_unwritable_name(tmp_path, decomposition):
+    # A name longer than a file system allows (255 bytes) passes the checks and fails at the
+    # write, as root too: the folder made for it goes again.
+    path = tmp_path / "new" / ("x" * 300 + ".ply")
+    with pytest.raises(RenderError, match="write_ply: cannot write .* choose a writable location"):
+        ng.write_ply(decomposition, path)
+    assert not any(tmp_path.iterdir())
 
 
 def test_render_bad_paths(tmp_path, spectrum, decomposition, sphere):
@@ -497,25 +506,25 @@ def test_render_bad_paths(tmp_path, spectrum, decomposition, sphere):
 @pytest.mark.parametrize(
     ("call", "error", "match"),
     [
-        (lambda s, p: ng.render_nodal_domains(s.operator, p), NodalError, "must be a Spectrum"),
-        (lambda s, p: ng.render_eigenfunctions(None, p), NodalError, "must be a Spectrum"),
-        (lambda s, p: ng.render_nodal_domains(s, p, indices=[0]), NodalError, "i=0 is outside"),
-        (lambda s, p: ng.render_nodal_domains(s, p, indices=[2.5]), NodalError, "got 2.5"),
-        (lambda s, p: ng.render_eigenfunctions(s, p, indices=[7]), NodalError, "i=7 is outside"),
-        (lambda s, p: ng.render_eigenfunctions(s, p, indices=[2.5]), NodalError, "got 2.5"),
-        (lambda s, p: ng.render_eigenfunctions(s, p, indices=3), NodalError, "must be a sequence"),
-        (lambda s, p: ng.render_nodal_domains(s, p, indices=[]), NodalError, "indices is empty"),
-        (lambda s, p: ng.render_eigenfunctions(s, p, indices=[]), NodalError, "nothing to draw"),
-        (lambda s, p: ng.render_nodal_domains(s, p, foo=1), TypeError, r"unknown options \['foo"),
-        (lambda s, p: ng.render_eigenfunctions(s, p, foo=1), TypeError, r"unknown options \['foo"),
-        (lambda s, p: ng.render_nodal_domains(s, p, colors="x"), NodalError, "colors must be"),
-        (lambda s, p: ng.render_eigenfunctions(s, p, cmap="nope"), NodalError, "cmap must be"),
-        (lambda s, p: ng.render_eigenfunctions(s, p, columns=0), NodalError, "columns must be"),
-        (lambda s, p: ng.render_nodal_domains(s, p, view=3), NodalError, "view must be a pair"),
-        (lambda s, p: ng.render_nodal_domains(s, p, size=-1), NodalError, "size must be"),
-        (lambda s, p: ng.render_segmentations([], p), NodalError, "nothing to draw"),
-        (lambda s, p: ng.render_segmentations(None, p), NodalError, "must be a list of"),
-        (lambda s, p: ng.render_segmentations([None], p), NodalError, "expected a Segmentation"),
+        (lambda s, p: ng.render_nodal_domains(s.operator, p), RenderError, "must be a Spectrum"),
+        (lambda s, p: ng.render_eigenfunctions(None, p), RenderError, "must be a Spectrum"),
+        (lambda s, p: ng.render_nodal_domains(s, p, indices=[0]), RenderError, "in 1..6.*got 0"),
+        (lambda s, p: ng.render_nodal_domains(s, p, indices=[2.5]), RenderError, "got 2.5"),
+        (lambda s, p: ng.render_eigenfunctions(s, p, indices=[7]), RenderError, "in 1..6.*got 7"),
+        (lambda s, p: ng.render_eigenfunctions(s, p, indices=[2.5]), RenderError, "got 2.5"),
+        (lambda s, p: ng.render_eigenfunctions(s, p, indices=3), RenderError, "must be a sequence"),
+        (lambda s, p: ng.render_nodal_domains(s, p, indices=[]), RenderError, "indices is empty"),
+        (lambda s, p: ng.render_eigenfunctions(s, p, indices=[]), RenderError, "nothing to draw"),
+        (lambda s, p: ng.render_nodal_domains(s, p, foo=1), TypeError, "unexpected keyword"),
+        (lambda s, p: ng.render_eigenfunctions(s, p, foo=1), TypeError, "unexpected keyword"),
+        (lambda s, p: ng.render_nodal_domains(s, p, colors="x"), RenderError, "colors must be"),
+        (lambda s, p: ng.render_eigenfunctions(s, p, cmap="nope"), RenderError, "cmap must be"),
+        (lambda s, p: ng.render_eigenfunctions(s, p, columns=0), RenderError, "columns must be"),
+        (lambda s, p: ng.render_nodal_domains(s, p, view=3), RenderError, "view must be None"),
+        (lambda s, p: ng.render_nodal_domains(s, p, size=-1), RenderError, "size must be"),
+        (lambda s, p: ng.render_segmentations([], p), RenderError, "nothing to draw"),
+        (lambda s, p: ng.render_segmentations(None, p), RenderError, "must be a list of"),
+        (lambda s, p: ng.render_segmentations([None], p), RenderError, r"segmentations\[0\]"),
     ],
 )
 def test_render_spectrum_bad_input(tmp_path, spectrum, call, error, match):
@@ -540,9 +549,9 @@ def test_render_spectrum_bad_input(tmp_path, spectrum, call, error, match):
     ],
 )
 def test_render_functions_bad_input(tmp_path, sphere, functions, options, match):
-    with pytest.raises(NodalError, match=match):
+    with pytest.raises(RenderError, match=match):
         ng.render_functions(sphere, functions, tmp_path / "x.png", **options)
-    with pytest.raises(NodalError, match="mesh must be a nodalgraph.Mesh"):
+    with pytest.raises(RenderError, match="mesh must be a nodalgraph.Mesh"):
         ng.render_functions(None, np.ones(3), tmp_path / "x.png")
     assert not (tmp_path / "x.png").exists()
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import nodalgraph as ng
-from nodalgraph.render import _view_frame, render_functions, render_nodal_domains
+from nodalgraph.render import render_functions, render_nodal_domains
 
 
 def _pixels(path):
@@ -26,21 +26,25 @@ def _dark(image):
 VIEW = (30.0, 40.0)
 
 
+def _eye(view):
+    """The unit vector towards the viewer of matplotlib's view_init(elevation, azimuth)."""
+    elevation, azimuth = np.radians(view)
+    return np.array(
+        [
+            np.cos(elevation) * np.cos(azimuth),
+            np.cos(elevation) * np.sin(azimuth),
+            np.sin(elevation),
+        ]
+    )
+
+
 @pytest.fixture(scope="module")
 def sphere():
     return ng.icosphere(4)
 
 
-def test_view_frame_is_orthonormal_and_right_handed():
-    right, up, eye = _view_frame(VIEW)
-    frame = np.stack([right, up, eye])
-    # Products of sines and cosines: a few roundings of 1.1e-16 per entry.
-    assert np.allclose(frame @ frame.T, np.eye(3), atol=1e-15)
-    assert np.linalg.det(frame) == pytest.approx(1.0)
-
-
 def test_far_side_does_not_show_through(tmp_path, sphere):
-    eye = _view_frame(VIEW)[2]
+    eye = _eye(VIEW)
     # Positive (red) on the hemisphere facing the viewer, negative (blue) behind it.
     values = sphere.vertices @ eye
     path = render_functions(sphere, values, tmp_path / "front.png", view=VIEW, nodal_lines=False)
@@ -50,7 +54,7 @@ def test_far_side_does_not_show_through(tmp_path, sphere):
 
 
 def test_nodal_lines_drawn_in_front_and_hidden_behind(tmp_path, sphere):
-    eye = _view_frame(VIEW)[2]
+    eye = _eye(VIEW)
     height = sphere.vertices @ eye
     # A small circle on the front cap, then the same circle on the hidden back cap.
     front = render_functions(sphere, height - 0.5, tmp_path / "front.png", view=VIEW)
@@ -99,3 +103,133 @@ def test_eigenfunction_grid_of_a_cubic_spectrum(tmp_path):
     image = _pixels(path)
     assert image.shape[:2] == (150, 450)  # indices 2, 3, 4 in one row
     assert _dark(image) > 0  # the nodal lines of the P3 interpolant are drawn
+
+
+def _silhouette(image):
+    """Height and width in pixels of the drawn (non-white) part of a picture."""
+    rows, cols = np.nonzero(image.min(axis=-1) < 0.95)
+    return rows.max() - rows.min() + 1, cols.max() - cols.min() + 1
+
+
+def _box(extents, rotation):
+    import trimesh
+
+    box = trimesh.creation.box(extents=extents)
+    return ng.Mesh(box.vertices @ rotation.T, box.faces, name="box")
+
+
+def test_default_view_stands_a_tall_box_upright_whatever_its_orientation(tmp_path):
+    from scipy.spatial.transform import Rotation
+
+    # Extents 3 (up), 1 and 0.6: the default view puts the longest axis vertical and looks at
+    # the broad side turned by DEFAULT_TURN = (elevation 15, azimuth -30) degrees. The vertical
+    # extent is then at least 3 cos(15) = 2.90, the horizontal one at most
+    # 1 cos(30) + 0.6 sin(30) = 1.17: a height/width ratio of at least 2.47 (pixel rounding and
+    # the 2% margins aside); an upright box seen along a horizontal axis of the file gives 3.
+    from nodalgraph.render import DEFAULT_TURN
+
+    elevation, azimuth = np.radians(DEFAULT_TURN)
+    bound = 3 * np.cos(elevation) / (np.cos(azimuth) + 0.6 * abs(np.sin(azimuth)))
+    pictures = []
+    for seed in range(3):
+        rotation = Rotation.random(random_state=seed).as_matrix()
+        mesh = _box((1.0, 0.6, 3.0), rotation)
+        path = render_functions(mesh, np.ones(8), tmp_path / f"box{seed}.png", nodal_lines=False)
+        image = _pixels(path)
+        height, width = _silhouette(image)
+        assert height / width > 0.95 * bound
+        pictures.append(image)
+    # The default picture depends on the surface, not on the file's orientation: the same
+    # box in three orientations gives the same picture up to anti-aliasing of the edges.
+    for image in pictures[1:]:
+        assert np.mean(np.abs(image - pictures[0])) < 1e-3
+
+
+def test_default_view_stands_a_human_on_its_feet(tmp_path):
+    from conftest import shared_path
+    from scipy.spatial.transform import Rotation
+
+    # The benchmark's first human stands along +z in its file. Rotated at random, and colored by
+    # its height in the file (red up, blue down), the default picture must show it upright: red
+    # at the top, blue at the bottom. The rule: the longer, thinner tail of the area (the legs)
+    # points down.
+    path = shared_path("shrec07_watertight_dev", "meshes", "1.off.gz")
+    human = ng.load_mesh(path)
+    height = human.vertices[:, 2] - human.vertices[:, 2].mean()
+    rotation = Rotation.random(random_state=5).as_matrix()
+    turned = ng.Mesh(human.vertices @ rotation.T, human.faces)
+    image = _pixels(render_functions(turned, height, tmp_path / "human.png", nodal_lines=False))
+    drawn = image.min(axis=-1) < 0.95
+    rows = np.flatnonzero(drawn.any(axis=1))
+    top, bottom = rows.min(), rows.max()
+    tall, wide = _silhouette(image)
+    assert tall > 2 * wide  # standing, not lying on its side
+    tenth = (bottom - top) // 10
+    head, feet = image[top : top + tenth], image[bottom - tenth : bottom + 1]
+    head_drawn, feet_drawn = drawn[top : top + tenth], drawn[bottom - tenth : bottom + 1]
+    assert np.all((head[..., 0] > head[..., 2])[head_drawn])  # red
+    assert np.all((feet[..., 2] > feet[..., 0])[feet_drawn])  # blue
+
+
+def test_an_explicit_view_keeps_matplotlibs_convention(tmp_path):
+    # view=(90, 0) looks down the z axis: a box tall along z shows its small 1 x 0.6 footprint.
+    mesh = _box((1.0, 0.6, 3.0), np.eye(3))
+    path = render_functions(mesh, np.ones(8), tmp_path / "top.png", view=(90, 0))
+    height, width = _silhouette(_pixels(path))
+    assert 0.5 < height / width < 2.0
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"view": 3}, "view must be None .* or a pair"),
+        ({"view": (1, 2, 3)}, "view must be None .* or a pair"),
+        ({"view": "up"}, "view must be None .* or a pair"),
+        ({"view": (np.inf, 0)}, "view angles must be finite"),
+        ({"size": 0}, "size must be a number of inches"),
+        ({"size": np.nan}, "size must be a number of inches"),
+        ({"size": 1e6}, "size must be a number of inches"),
+        ({"size": True}, "size must be a number of inches"),
+        ({"columns": 0}, "columns must be an integer >= 1"),
+        ({"columns": 2.0}, "columns must be an integer >= 1"),
+        ({"cmap": "no such map"}, "cmap must be a matplotlib colormap"),
+        ({"titles": [1]}, "titles must be a list of 1 strings"),
+    ],
+)
+def test_bad_options_raise_render_error_naming_the_argument(tmp_path, sphere, options, match):
+    with pytest.raises(ng.RenderError, match=match):
+        render_functions(sphere, np.ones(sphere.n_vertices), tmp_path / "x.png", **options)
+    assert not any(tmp_path.iterdir())
+
+
+def test_bad_colors_and_items_raise_render_error(tmp_path):
+    from nodalgraph.render import render_segmentations
+
+    spectrum = ng.eigensolve(ng.laplacian(ng.icosphere(1)), k=4)
+    decomposition = ng.nodal_domains(spectrum, 2)
+    with pytest.raises(ng.RenderError, match="colors must be 'sign' or 'domain', got 'rgb'"):
+        render_segmentations([decomposition], tmp_path / "x.png", colors="rgb")
+    with pytest.raises(ng.RenderError, match=r"segmentations\[1\] must be a NodalDecomposition"):
+        render_segmentations([decomposition, "x"], tmp_path / "x.png")
+    with pytest.raises(ng.RenderError, match=r"indices must be 1-based .* in 1\.\.4"):
+        render_nodal_domains(spectrum, tmp_path / "x.png", indices=[5])
+    with pytest.raises(ng.RenderError, match=r"indices must be 1-based .* got np\.int64\(0\)"):
+        render_nodal_domains(spectrum, tmp_path / "x.png", indices=np.array([0]))
+    assert not any(tmp_path.iterdir())
+
+
+def test_a_failed_render_leaves_no_file_and_no_folder_it_created(tmp_path, sphere):
+    # The folders are created only at the write; a file name longer than the file system allows
+    # (255 bytes) passes the path checks and fails there, so the new folders must go again.
+    path = tmp_path / "new" / "deeper" / ("x" * 300 + ".png")
+    with pytest.raises(ng.RenderError, match="cannot write"):
+        render_functions(sphere, np.ones(sphere.n_vertices), path)
+    assert not any(tmp_path.iterdir())
+
+
+def test_a_render_replaces_an_existing_file_whole(tmp_path, sphere):
+    path = tmp_path / "picture.png"
+    path.write_bytes(b"old")
+    render_functions(sphere, sphere.vertices[:, 2], path, size=1.0)
+    assert _pixels(path).shape[:2] == (100, 100)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["picture.png"]  # no temporary left

@@ -18,85 +18,12 @@ def bunny():
     return ng.load_mesh(shared_path("models", "closed", "bunny.off"))
 
 
-def test_noise_is_deterministic_isotropic_and_of_the_asked_sigma(bunny):
-    first = robustness.add_noise(bunny, 0.02, random_state=3)
-    again = robustness.add_noise(bunny, 0.02, random_state=3)
-    other = robustness.add_noise(bunny, 0.02, random_state=4)
-    assert np.array_equal(first.vertices, again.vertices)
-    assert not np.array_equal(first.vertices, other.vertices)
-    assert np.array_equal(first.faces, bunny.faces)
-    displacement = first.vertices - bunny.vertices
-    sigma = 0.02 * bunny.bounding_radius
-    m = bunny.n_vertices
-    # Per axis: the sample std of m normal draws has relative sd 1/sqrt(2m), the mean has sd
-    # sigma/sqrt(m); 5 standard deviations make a false alarm negligible (< 1e-6).
-    assert np.all(np.abs(displacement.std(axis=0) / sigma - 1) < 5 / np.sqrt(2 * m))
-    assert np.all(np.abs(displacement.mean(axis=0)) < 5 * sigma / np.sqrt(m))
-    with pytest.raises(ng.MeshError, match="sigma_fraction"):
-        robustness.add_noise(bunny, -1.0)
-    with pytest.raises(ng.MeshError, match="sigma_fraction"):
-        robustness.add_noise(bunny, "2%")
-
-
-def test_simplify_returns_a_valid_mesh_of_the_same_topology(bunny):
-    coarse = robustness.simplify(bunny, 500)
-    assert isinstance(coarse, ng.Mesh)
-    assert coarse.is_closed and coarse.n_components == 1
-    assert coarse.euler_characteristic == bunny.euler_characteristic
-    assert abs(coarse.n_vertices - 500) <= 25  # quadric collapse stops within a few percent
-    with pytest.raises(ng.MeshError, match="n_vertices"):
-        robustness.simplify(bunny, bunny.n_vertices)
-    with pytest.raises(ng.MeshError, match="n_vertices"):
-        robustness.simplify(bunny, "500")
-
-
-def test_simplify_reports_a_decimation_that_fails_validation():
-    # A flat 2x subdivision has collinear vertices along every old edge: the quadric collapse
-    # leaves zero-area faces there, which Mesh rejects; simplify must say so, not pass it on.
-    mesh = ng.subdivide(ng.load_mesh(shared_path("models", "closed", "double-torus.obj")), 2)
-    with pytest.raises(ng.MeshError, match="decimated mesh is invalid"):
-        robustness.simplify(mesh, 1500)
-
-
-def test_label_transfer_gives_one_label_per_face_and_is_right_away_from_the_cut():
-    fine, coarse = ng.icosphere(4), ng.icosphere(3)
-    fine_z = fine.vertices[fine.faces].mean(axis=1)[:, 2]
-    coarse_z = coarse.vertices[coarse.faces].mean(axis=1)[:, 2]
-    moved = robustness.transfer_face_labels(fine, (fine_z > 0).astype(int), coarse)
-    assert moved.shape == (coarse.n_faces,)
-    # The nearest fine centroid lies within one fine edge of the coarse centroid (both meshes
-    # sample the same sphere), so faces farther than that from the cut keep their side.
-    far = np.abs(coarse_z) > fine.mean_edge_length + coarse.mean_edge_length
-    assert np.array_equal(moved[far], (coarse_z[far] > 0).astype(int))
-    same = robustness.transfer_face_labels(fine, np.arange(fine.n_faces), fine)
-    assert np.array_equal(same, np.arange(fine.n_faces))
-    with pytest.raises(ng.NodalError, match="one per source face"):
-        robustness.transfer_face_labels(fine, np.arange(coarse.n_faces), coarse)
-
-
-def test_match_labels_undoes_a_relabelling():
-    rng = np.random.default_rng(0)
-    reference = rng.integers(0, 5, 300)
-    permuted = np.array([3, 0, 4, 1, 2])[reference]
-    matched, agreement = robustness.match_labels(reference, permuted)
-    assert np.array_equal(matched, reference) and agreement == 1.0
-    # Two more labels than the reference: they are unmatched and named apart.
-    extra = np.where(np.arange(300) < 10, 5 + np.arange(300) % 2, permuted)
-    matched, agreement = robustness.match_labels(reference, extra)
-    assert agreement == pytest.approx(1 - 10 / 300)
-    assert set(np.unique(matched[:10])) <= {5, 6}
-    with pytest.raises(ng.NodalError, match="different numbers of faces"):
-        robustness.match_labels(reference, permuted[:-1])
-    with pytest.raises(ng.NodalError, match="weights"):
-        robustness.match_labels(reference, permuted, weights=np.ones(3))
-
-
 def test_comparing_a_spectrum_with_itself_agrees_everywhere(bunny):
     spectrum = ng.eigensolve(ng.laplacian(bunny, "fem_linear"), 6)
     result = robustness.compare_segmentations(spectrum, spectrum, range(2, 7))
-    assert np.array_equal(result["counts_reference"], result["counts_other"])
-    assert np.all(result["rand_error"] == 0) and np.allclose(result["matched_agreement"], 1)
-    assert np.all(result["neighbour_rand_error"] == 0)
+    assert np.array_equal(result.counts_reference, result.counts_other)
+    assert np.all(result.rand_error == 0) and np.allclose(result.matched_agreement, 1)
+    assert np.all(result.neighbor_rand_error == 0)
     # Swap eigenfunctions 3 and 4, as a perturbation swaps close eigenvalues: index by index the
     # segmentations differ there, but each has its twin one index away.
     order = np.array([0, 1, 3, 2, 4, 5])
@@ -108,13 +35,15 @@ def test_comparing_a_spectrum_with_itself_agrees_everywhere(bunny):
         spectrum.method,
     )
     result = robustness.compare_segmentations(spectrum, swapped, range(2, 7))
-    assert np.all(result["rand_error"][1:3] > 0.1) and np.all(result["neighbour_rand_error"] == 0)
+    assert np.all(result.rand_error[1:3] > 0.1) and np.all(result.neighbor_rand_error == 0)
     with pytest.raises(ng.MeshError, match="transfer=True"):
         robustness.compare_segmentations(
             spectrum, ng.eigensolve(ng.laplacian(ng.icosphere(2), "fem_linear"), 6), [2]
         )
     with pytest.raises(ng.NodalError, match="other must be a Spectrum"):
         robustness.compare_segmentations(spectrum, bunny, [2])
+    with pytest.raises(ng.NodalError, match=r"indices must be eigenfunction indices in 1\.\.6"):
+        robustness.compare_segmentations(spectrum, spectrum, [7])
 
 
 def test_pose_family_puts_the_reference_first_and_poses_share_two_domains_at_i2():
@@ -122,9 +51,10 @@ def test_pose_family_puts_the_reference_first_and_poses_share_two_domains_at_i2(
     paths = robustness.pose_family(folder)
     assert "reference" in paths[0].name and len(paths) == 6
     result = robustness.pose_study(folder, n=4, max_poses=2)
-    assert result["counts"].shape == (3, 3) and result["rand_error"].shape == (2, 3)
+    assert result.counts.shape == (3, 3) and result.rand_error.shape == (2, 3)
+    assert result.failures == ()
     # The second eigenfunction of a closed surface has exactly two nodal domains (Courant).
-    assert np.all(result["counts"][:, 0] == 2)
+    assert np.all(result.counts[:, 0] == 2)
 
 
 def test_psb_loader_reads_models_and_their_segmentations():
@@ -143,41 +73,6 @@ def test_psb_loader_reads_models_and_their_segmentations():
         psb.read_segmentation(models[0].segmentation_paths[0], n_faces=7)
     with pytest.raises(ng.NodalGraphError, match="unknown classes"):
         psb.load_psb(shared_path(), classes=["spaceship"])
-
-
-def test_cut_ratio_of_sphere_halves_is_one_and_the_sphere_has_no_protrusion():
-    sphere = ng.icosphere(4)
-    spectrum = ng.eigensolve(ng.laplacian(sphere, "fem_linear"), 10)
-    halves = ng.nodal_domains(spectrum, 2)
-    # The nodal line of Y_1 is a great circle, the cut of the sphere's isoperimetric profile at
-    # a = 1/2: ratio 1 up to the inscribed polyhedron's O(h^2) length and area errors (~1%).
-    assert np.allclose(psb.cut_ratio(halves), 1.0, atol=0.02)
-    composed = psb.protrusion_composition(spectrum, 10)
-    assert composed.n_segments == 1 and np.all(composed.face_labels == 0)
-    with pytest.raises(ng.NodalError, match="spectrum must be a Spectrum"):
-        psb.protrusion_composition(sphere, 10)
-    with pytest.raises(ng.NodalError, match="n must lie in 2..10"):
-        psb.protrusion_composition(spectrum, 11)
-    with pytest.raises(ng.NodalError, match="n_segments must be an integer"):
-        psb.kmeans_segmentation(sphere, "3")
-
-
-def test_composition_finds_the_limbs_of_a_human_and_beats_one_segment():
-    (model,) = psb.load_psb(shared_path(), classes=["human"], limit_per_class=1)
-    mesh = model.load_mesh()
-    spectrum = ng.eigensolve(ng.laplacian(mesh, "fem_linear"), 15)
-    composed = psb.protrusion_composition(spectrum, 15)
-    again = psb.protrusion_composition(spectrum, 15)
-    assert np.array_equal(composed.face_labels, again.face_labels)
-    assert composed.face_labels.min() >= 0
-    # Head, two arms, two legs and a torso at least.
-    assert composed.n_segments >= 6
-    humans = model.load_segmentations(mesh.n_faces)
-    errors = [1 - ng.rand_index(composed.face_labels, h) for h in humans]
-    trivial = [1 - ng.rand_index(np.zeros_like(h), h) for h in humans]
-    assert np.mean(errors) < 0.5 * np.mean(trivial)
-    labels = psb.kmeans_segmentation(mesh, composed.n_segments)
-    assert labels.shape == (mesh.n_faces,) and np.unique(labels).size == composed.n_segments
 
 
 def test_small_run_writes_every_figure(tmp_path):
@@ -202,7 +97,8 @@ def test_small_run_writes_every_figure(tmp_path):
     assert "| overall |" in (tmp_path / "psb_table.md").read_text()
     rows = results["psb"]["table"]["rows"]
     assert {"human", "cup", "overall"} <= set(rows)
-    for kinds in results["counts"].values():
+    assert results["failures"] == [] and results["psb"]["table"]["failures"] == []
+    for kinds in results["counts"]["models"].values():
         assert all(row["holds"] for row in kinds.values())
 
 
@@ -220,10 +116,15 @@ def test_closed_model_coarsens_only_larger_models():
         nodal_counts.closed_model("spaceship", root)
 
 
-def test_make_figures_names_an_unknown_study(tmp_path):
+def test_make_figures_checks_its_arguments_before_writing(tmp_path):
     with pytest.raises(ValueError, match="'spectra'"):
-        ng.studies.make_figures(tmp_path, only=["lengths", "spectra"])
-    assert not any(tmp_path.iterdir())
+        ng.studies.make_figures(tmp_path / "out", only=["lengths", "spectra"])
+    with pytest.raises(ng.NodalGraphError, match="is a folder"):
+        ng.studies.make_figures(tmp_path / "out", data=tmp_path / "no such data")
+    (tmp_path / "a_file").write_text("")
+    with pytest.raises(ng.RenderError, match="a_file' is a file, not a folder"):
+        ng.studies.make_figures(tmp_path / "a_file", data=shared_path(), only=["psb"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
 
 
 def test_nodal_studies_want_a_dict_of_meshes():
@@ -235,12 +136,90 @@ def test_nodal_studies_want_a_dict_of_meshes():
         nodal_counts.domain_count_study({"sphere": "icosphere.off"}, n=3)
 
 
-def test_human_consistency_of_a_single_segmentation_is_undefined():
-    labels = np.repeat([0, 1], 10)
-    assert all(np.isnan(v) for v in psb._human_consistency([labels]).values())
-    # Two segmentations: the measures of the one pair (a relabelling: distance 0).
-    assert psb._human_consistency([labels, 1 - labels]) == {
-        "rand_index": 0.0,
-        "gce": 0.0,
-        "lce": 0.0,
-    }
+def _write_off(path, mesh_or_arrays):
+    vertices, faces = mesh_or_arrays
+    lines = ["OFF", f"{len(vertices)} {len(faces)} 0"]
+    lines += [" ".join(repr(float(x)) for x in v) for v in vertices]
+    lines += ["3 " + " ".join(str(int(i)) for i in f) for f in faces]
+    path.write_text("\n".join(lines) + "\n")
+
+
+@pytest.fixture
+def broken_benchmark(tmp_path):
+    """A benchmark folder of three models: two good spheres and one with zero-area faces (as the
+    SHREC'07 bearing that stopped the study): the first good one has two human segmentations,
+    the second one."""
+    folder = tmp_path / "psb"
+    (folder / "meshes").mkdir(parents=True)
+    sphere = ng.icosphere(2)
+    z = sphere.vertices[sphere.faces].mean(axis=1)[:, 2]
+    _write_off(folder / "meshes" / "1.off", (sphere.vertices, sphere.faces))
+    _write_off(folder / "meshes" / "2.off", (sphere.vertices * [1.0, 1.0, 1.5], sphere.faces))
+    # A vertex repeated as the third corner of a face: the face has zero area.
+    vertices = np.vstack([sphere.vertices, sphere.vertices[:1]])
+    faces = np.vstack([sphere.faces, [[0, 1, len(vertices) - 1]]])
+    _write_off(folder / "meshes" / "3.off", (vertices, faces))
+    segmentations = {1: [(z > 0), (z > 0.3)], 2: [(z > 0)], 3: [np.zeros(len(faces))]}
+    rows = ["model_id,file,class_name,n_segmentations"]
+    for model_id, humans in segmentations.items():
+        rows.append(f"{model_id},meshes/{model_id}.off,ball,{len(humans)}")
+        (folder / "segmentations" / str(model_id)).mkdir(parents=True)
+        for k, labels in enumerate(humans):
+            text = "\n".join(str(int(x)) for x in labels) + "\n"
+            (folder / "segmentations" / str(model_id) / f"{model_id}_{k}.seg").write_text(text)
+    (folder / "labels.csv").write_text("\n".join(rows) + "\n")
+    return folder
+
+
+def test_one_broken_model_does_not_stop_the_benchmark_study(broken_benchmark):
+    result = psb.psb_study(broken_benchmark, n=4)
+    assert result.model_ids.tolist() == [1, 2]  # the others were scored
+    (failure,) = result.failures
+    assert failure.study == "psb" and "model 3" in failure.item
+    assert failure.path.endswith("3.off") and failure.error.startswith("MeshError")
+    assert result.single.shape == (2, 3) and np.all(np.isfinite(result.single))
+    # The humans of model 1 are compared with each other; model 2 has one: no pair, NaN.
+    assert np.isfinite(result.human.rand_index[0]) and np.isnan(result.human.rand_index[1])
+    table = psb.psb_table(result)
+    assert table.failures == result.failures and "overall" in table.rows
+    text = psb.format_psb_table(table)
+    assert "1 item(s) failed" in text and "3.off" in text and "MeshError" in text
+    for array in (result.single, result.model_ids, result.composition.rand_index):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 0
+
+
+def test_a_benchmark_where_every_model_fails_still_reports(broken_benchmark, tmp_path):
+    result = psb.psb_study(broken_benchmark, classes=["ball"], n=200)  # k above every mesh size
+    assert result.model_ids.size == 0 and len(result.failures) == 3
+    table = psb.psb_table(result)
+    assert table.best_index is None
+    assert psb.format_psb_table(table).startswith("No model could be scored.")
+    assert psb.plot_psb(result, tmp_path / "empty.png").is_file()
+
+
+def test_a_failing_mesh_does_not_stop_the_count_and_length_studies():
+    from nodalgraph.studies import nodal_counts
+
+    # icosphere(0) has 12 vertices: 20 eigenpairs of it cannot be computed.
+    meshes = {"small": ng.icosphere(0), "sphere": ng.icosphere(2)}
+    counts = nodal_counts.domain_count_study(meshes, kinds=("fem_linear",), n=20)
+    assert list(counts.models) == ["sphere"]
+    (failure,) = counts.failures
+    assert failure.item == "small (fem_linear)" and "SolverError" in failure.error
+    assert counts.models["sphere"]["fem_linear"].holds
+    lengths = nodal_counts.nodal_length_study(meshes, kind="fem_linear", n=20)
+    assert list(lengths.models) == ["sphere"] and len(lengths.failures) == 1
+
+
+def test_a_failing_pose_does_not_stop_the_pose_study(tmp_path):
+    sphere = ng.icosphere(2)
+    _write_off(tmp_path / "ball-reference.off", (sphere.vertices, sphere.faces))
+    _write_off(tmp_path / "ball-01.off", (sphere.vertices * [1.0, 1.2, 0.9], sphere.faces))
+    other = ng.icosphere(1)  # other faces: cannot be compared face by face
+    _write_off(tmp_path / "ball-02.off", (other.vertices, other.faces))
+    result = robustness.pose_study(tmp_path, n=4)
+    assert result.names == ("ball-reference", "ball-01")
+    assert result.rand_error.shape == (1, 3)
+    (failure,) = result.failures
+    assert failure.path.endswith("ball-02.off") and "different faces" in failure.error

@@ -35,14 +35,9 @@ def _studies(text: str) -> list[str]:
     return list(dict.fromkeys(names))
 
 
-def _failures(results: dict) -> list[str]:
-    """The models a study could not compute, as ``study/model: error`` lines."""
-    lines = []
-    for study in STUDIES:
-        value = results.get(study)
-        failures = value.get("failures", {}) if isinstance(value, dict) else {}
-        lines += [f"{study}/{model}: {error}" for model, error in dict(failures).items()]
-    return lines
+def _failures(results) -> list[str]:
+    """The models a study could not compute, as ``study: model (file): error`` lines."""
+    return [str(failure) for failure in results.failures]
 
 
 @command(PROG)
@@ -86,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     cache = writable_folder(args.cache, "--cache") if args.cache is not None else None
     with StagedFolder(args.out) as staged:
         results = make_figures(staged.path, small=args.small, data=root, cache_dir=cache, only=only)
-        files = [staged.final(path) for path in results["files"]]
+        files = [staged.final(path) for path in results.files]
         # results.json lists the files where they end up, not where they were staged.
         summary = staged.path / "results.json"
         stored = json.loads(summary.read_text())
@@ -94,10 +89,10 @@ def main(argv: list[str] | None = None) -> int:
         summary.write_text(json.dumps(stored, indent=1))
     for path in files:
         print(path)
-    if "psb" in results:
+    if "psb" in results.tables:
         from .psb import format_psb_table
 
-        print(format_psb_table(results["psb"]["table"]))
+        print(format_psb_table(results.tables["psb"]))
     failures = _failures(results)
     if failures:
         raise RunFailed(

@@ -12,6 +12,7 @@ from ..eigen import Spectrum, eigensolve
 from ..errors import NodalGraphError
 from ..mesh import Mesh
 from ..operators import laplacian
+from ..output import output_path, written_atomically
 
 
 def data_root(root=None) -> Path:
@@ -103,22 +104,24 @@ def cached_eigenpairs(mesh: Mesh, kind: str, k: int, cache_dir=None):
 
 
 def save_figure(fig, path) -> Path:
-    """Lay out a pyplot figure of the studies, write it as a PNG (110 dpi) and close it.
+    """Lay out a figure of the studies and write it as a PNG (110 dpi), whole or not at all.
 
     Parameters
     ----------
     fig : matplotlib.figure.Figure
-        From ``headless_pyplot().subplots``.
     path : str or os.PathLike
 
     Returns
     -------
     Path
-    """
-    from ..render import headless_pyplot
 
+    Raises
+    ------
+    RenderError
+        A path that cannot be written (see `nodalgraph.output.output_path`).
+    """
+    path = output_path(path, [".png"], "save_figure")
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    headless_pyplot().close(fig)
+    with written_atomically(path, "save_figure") as partial:
+        fig.savefig(partial, dpi=110, format="png")
     return path

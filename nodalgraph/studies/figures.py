@@ -5,12 +5,16 @@ from __future__ import annotations
 import functools
 import json
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..output import output_path, written_atomically
+from ..perturb import add_noise, simplify
 from . import nodal_counts, psb, robustness
 from ._data import data_root
+from .failures import attempt
 
 #: The paper's picks: Figure 13 shows eigenfunctions 2, 3, 4, 11; Figure 14 shows 2, 3, 4, 8, 11.
 NOISE_PICTURE_INDICES = (2, 3, 4, 11)
@@ -51,7 +55,9 @@ def _settings(small: bool) -> dict:
 
 
 def _plain(value):
-    """JSON-ready copies of study results (arrays to lists)."""
+    """JSON-ready copies of study results (dataclasses and arrays to dicts and lists)."""
+    if hasattr(value, "to_dict"):
+        return _plain(value.to_dict())
     if isinstance(value, dict):
         return {str(k): _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -60,16 +66,62 @@ def _plain(value):
         return value.tolist()
     if isinstance(value, np.generic):
         return value.item()
+    if isinstance(value, Path):
+        return str(value)
     return value
 
 
-def make_figures(out, *, small: bool = False, data=None, cache_dir=None, only=None) -> dict:
+@dataclass(frozen=True)
+class StudyRun:
+    """What `make_figures` computed and wrote.
+
+    Attributes
+    ----------
+    results : dict
+        Study name (of `STUDIES`) -> its value: ``lengths`` and ``counts`` a
+        `nodal_counts.CollectionStudy`, ``noise`` and ``simplify`` dicts of model name ->
+        `robustness.Comparison`, ``poses`` a dict of family -> `robustness.PoseComparison`,
+        ``psb`` a `psb.PSBResult`.
+    tables : dict
+        ``psb`` -> its `psb.PSBTable`, when the benchmark study ran.
+    out : Path
+        The output folder.
+    files : tuple of Path
+        The files written (under `out`).
+    failures : tuple of Failure
+        Every model, pose or operator that failed, in every study; the rest was computed and
+        drawn. A command line exits non-zero when this is not empty.
+    """
+
+    results: dict
+    tables: dict
+    out: Path
+    files: tuple
+    failures: tuple
+
+    def to_dict(self) -> dict:
+        """Plain values for JSON (what ``results.json`` holds)."""
+        out = {name: _plain(value) for name, value in self.results.items()}
+        if "psb" in self.tables:
+            out["psb"] = {"table": _plain(self.tables["psb"]), "per_model": out["psb"]}
+        # Relative to the output folder: the folder can be moved (or written under another name
+        # and renamed into place) without the list going stale.
+        out["files"] = [Path(f).relative_to(self.out).as_posix() for f in self.files]
+        out["failures"] = [f.to_dict() for f in self.failures]
+        return out
+
+
+def make_figures(out, *, small: bool = False, data=None, cache_dir=None, only=None) -> StudyRun:
     """Run every study, write its PNGs and a ``results.json`` into `out`.
+
+    Every study over a collection records the items that fail (with their files and errors) and
+    goes on with the rest; they are listed in the result's ``failures``, in ``results.json`` and
+    under the benchmark table.
 
     Parameters
     ----------
     out : str or os.PathLike
-        Output folder (created).
+        Output folder (created once the arguments are checked).
     small : bool
         Few, coarsened models and few eigenfunctions: seconds, for tests and notebooks.
     data : str or os.PathLike, optional
@@ -82,8 +134,7 @@ def make_figures(out, *, small: bool = False, data=None, cache_dir=None, only=No
 
     Returns
     -------
-    dict
-        Study name -> its plain result; ``"files"`` lists the files written.
+    StudyRun
 
     Raises
     ------
@@ -91,6 +142,8 @@ def make_figures(out, *, small: bool = False, data=None, cache_dir=None, only=No
         `only` names an unknown study.
     NodalGraphError
         No shared data folder (see `data_root`).
+    RenderError
+        `out` is a file or lies under one.
     """
     wanted = set(STUDIES) if only is None else set(only)
     if not wanted <= set(STUDIES):
@@ -98,9 +151,9 @@ def make_figures(out, *, small: bool = False, data=None, cache_dir=None, only=No
             f"make_figures: only must name studies among {STUDIES}, got unknown "
             f"{sorted(wanted - set(STUDIES))}"
         )
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     root = data_root(data)
+    out = Path(out)
+    output_path(out / "results.json", [".json"], "make_figures", argument="out")
     if cache_dir is not None:
         return _make_figures(out, root, _settings(small), wanted, cache_dir, cache_dir)
     # Studies share spectra (lengths and counts the cubic FEM ones of common models, the
@@ -111,41 +164,61 @@ def make_figures(out, *, small: bool = False, data=None, cache_dir=None, only=No
         return _make_figures(out, root, _settings(small), wanted, scratch, None)
 
 
+def _write_text(path: Path, text: str) -> Path:
+    with written_atomically(path, "make_figures") as partial:
+        partial.write_text(text)
+    return path
+
+
 def _make_figures(out: Path, root: Path, cfg: dict, wanted: set, cache_dir, used_once_cache_dir):
     """`make_figures`, spectra cached in `cache_dir` (those of poses and PSB in the other)."""
-    results, files = {}, []
+    results, tables, files, failures = {}, {}, [], []
 
     @functools.cache
     def model(name):
         return nodal_counts.closed_model(name, root, n_vertices=cfg["coarsen_to"])
 
+    def models(names, study):
+        loaded = {}
+        for name in names:
+            mesh = attempt(lambda name=name: model(name), failures, study, name)
+            if mesh is not None:
+                loaded[name] = mesh
+        return loaded
+
     if "lengths" in wanted:
-        meshes = {name: model(name) for name in cfg["length_models"]}
+        meshes = models(cfg["length_models"], "lengths")
         result = nodal_counts.nodal_length_study(meshes, n=cfg["n_lengths"], cache_dir=cache_dir)
+        failures += result.failures
         files.append(nodal_counts.plot_nodal_lengths(result, out / "fig05_nodal_lengths.png"))
         results["lengths"] = result
     if "counts" in wanted:
-        meshes = {name: model(name) for name in cfg["count_models"]}
+        meshes = models(cfg["count_models"], "counts")
         result = nodal_counts.domain_count_study(meshes, n=cfg["n_counts"], cache_dir=cache_dir)
+        failures += result.failures
         files.append(nodal_counts.plot_domain_counts(result, out / "fig06_domain_counts.png"))
         results["counts"] = result
     n = cfg["n_robust"]
     if "noise" in wanted:
         result = {}
-        for name in cfg["noise_models"]:
-            mesh = model(name)
-            result[name] = robustness.noise_study(mesh, n=n, cache_dir=cache_dir)
-            noisy = robustness.add_noise(mesh)
-            files.append(
-                robustness.plot_nodal_pairs(
+        for name, mesh in models(cfg["noise_models"], "noise").items():
+
+            def noise(name=name, mesh=mesh):
+                comparison = robustness.noise_study(mesh, n=n, cache_dir=cache_dir)
+                picture = robustness.plot_nodal_pairs(
                     mesh,
-                    noisy,
+                    add_noise(mesh),
                     NOISE_PICTURE_INDICES,
                     out / f"fig13_noise_{name}.png",
                     n=n,
                     cache_dir=cache_dir,
                 )
-            )
+                return comparison, picture
+
+            done = attempt(noise, failures, "noise", name)
+            if done is not None:
+                result[name], picture = done
+                files.append(picture)
         files.append(
             robustness.plot_comparison(
                 result, out / "fig13_noise.png", "Gaussian noise, sigma = 2% of the radius"
@@ -154,11 +227,12 @@ def _make_figures(out: Path, root: Path, cfg: dict, wanted: set, cache_dir, used
         results["noise"] = result
     if "simplify" in wanted:
         name, target = cfg["simplify_model"]
-        mesh = nodal_counts.closed_model(name, root)
-        result = {name: robustness.simplification_study(mesh, target, n=n, cache_dir=cache_dir)}
-        coarse = robustness.simplify(mesh, target)
-        files.append(
-            robustness.plot_nodal_pairs(
+
+        def simplification():
+            mesh = nodal_counts.closed_model(name, root)
+            comparison = robustness.simplification_study(mesh, target, n=n, cache_dir=cache_dir)
+            coarse = simplify(mesh, target)
+            picture = robustness.plot_nodal_pairs(
                 mesh,
                 coarse,
                 SIMPLIFY_PICTURE_INDICES,
@@ -166,12 +240,19 @@ def _make_figures(out: Path, root: Path, cfg: dict, wanted: set, cache_dir, used
                 n=n,
                 cache_dir=cache_dir,
             )
-        )
+            return comparison, picture
+
+        done = attempt(simplification, failures, "simplify", name)
+        result = {}
+        if done is not None:
+            result[name], picture = done
+            files.append(picture)
+        vertices = result[name].n_vertices if result else None
         files.append(
             robustness.plot_comparison(
                 result,
                 out / "fig14_simplification.png",
-                f"{name}: {mesh.n_vertices} -> {coarse.n_vertices} vertices",
+                f"{name}: {vertices[0]} -> {vertices[1]} vertices" if vertices else name,
             )
         )
         results["simplify"] = result
@@ -179,9 +260,18 @@ def _make_figures(out: Path, root: Path, cfg: dict, wanted: set, cache_dir, used
         result = {}
         for family in cfg["pose_families"]:
             folder = root / "poses" / family
-            result[family] = robustness.pose_study(
-                folder, n=n, cache_dir=used_once_cache_dir, max_poses=cfg["max_poses"]
+            comparison = attempt(
+                lambda folder=folder: robustness.pose_study(
+                    folder, n=n, cache_dir=used_once_cache_dir, max_poses=cfg["max_poses"]
+                ),
+                failures,
+                "poses",
+                family,
+                folder,
             )
+            if comparison is not None:
+                result[family] = comparison
+                failures += comparison.failures
         files.append(
             robustness.plot_comparison(
                 result, out / "fig11_poses.png", "Near-isometric poses against the reference"
@@ -190,10 +280,13 @@ def _make_figures(out: Path, root: Path, cfg: dict, wanted: set, cache_dir, used
         results["poses"] = result
     if "psb" in wanted:
         result = psb.psb_study(root, cache_dir=used_once_cache_dir, **cfg["psb"])
+        failures += result.failures
         table = psb.psb_table(result)
-        (out / "psb_table.md").write_text(psb.format_psb_table(table) + "\n")
-        files += [out / "psb_table.md", psb.plot_psb(result, out / "psb.png")]
-        results["psb"] = {"table": table, "per_model": result}
-    results["files"] = [str(f) for f in files]
-    (out / "results.json").write_text(json.dumps(_plain(results), indent=1))
-    return results
+        files.append(_write_text(out / "psb_table.md", psb.format_psb_table(table) + "\n"))
+        files.append(psb.plot_psb(result, out / "psb.png"))
+        results["psb"] = result
+        tables["psb"] = table
+    files.append(out / "results.json")
+    run = StudyRun(results, tables, out, tuple(files), tuple(failures))
+    _write_text(out / "results.json", json.dumps(run.to_dict(), indent=1))
+    return run

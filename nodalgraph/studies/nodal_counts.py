@@ -9,6 +9,7 @@ Courant's bound i, for the lumped linear, linear and cubic FEM operators alike (
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -16,8 +17,9 @@ import numpy as np
 from ..errors import MeshError, NodalGraphError
 from ..mesh import Mesh, load_mesh
 from ..nodal import courant_report, nodal_set
+from ..perturb import simplify
 from ._data import cached_eigenpairs, data_root, save_figure
-from .robustness import simplify
+from .failures import attempt
 
 #: Models of ``models/closed/`` for Figure 5 (two pairs of similar shapes: genus-2 and genus-3
 #: tori, and the animals).
@@ -41,7 +43,7 @@ def closed_model(name: str, root=None, *, n_vertices: int | None = None) -> Mesh
     root : str or os.PathLike, optional
         The shared data folder (see `data_root`).
     n_vertices : int, optional
-        Simplify a larger model to about this many vertices (`robustness.simplify`), for quick
+        Simplify a larger model to about this many vertices (`ng.simplify`), for quick
         runs; smaller models come as stored.
 
     Returns
@@ -53,7 +55,7 @@ def closed_model(name: str, root=None, *, n_vertices: int | None = None) -> Mesh
     NodalGraphError
         No model of that name (the message lists the available ones).
     MeshError
-        A decimation that fails `robustness.simplify`'s checks.
+        A decimation that fails `ng.simplify`'s checks.
     """
     folder = data_root(root) / "models" / "closed"
     matches = sorted(p for p in folder.iterdir() if p.name.split(".")[0] == name.split(".")[0])
@@ -80,8 +82,112 @@ def _checked_meshes(meshes, where: str) -> dict:
     return meshes
 
 
-def nodal_length_study(meshes: dict, kind: str = "fem_cubic", n: int = 50, cache_dir=None) -> dict:
+def _readonly(values, dtype=None) -> np.ndarray:
+    array = np.array(values, dtype=dtype)
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class NodalLengths:
+    """The nodal-set lengths of one mesh along its spectrum (`nodal_length_study`).
+
+    Attributes
+    ----------
+    indices : ndarray of int
+        Eigenfunction indices 2..n.
+    eigenvalues : ndarray
+    lengths : ndarray
+        ``L(Gamma_i)``.
+    ratio : ndarray
+        ``L / (sqrt(lambda) A)``: divided by the area ``A`` as well, which makes it independent
+        of the mesh's scale (``L`` scales like s, ``sqrt(lambda)`` like 1/s).
+    """
+
+    indices: np.ndarray
+    eigenvalues: np.ndarray
+    lengths: np.ndarray
+    ratio: np.ndarray
+
+    def to_dict(self) -> dict:
+        """Plain values for JSON."""
+        return {
+            k: getattr(self, k).tolist() for k in ("indices", "eigenvalues", "lengths", "ratio")
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class DomainCounts:
+    """The nodal-domain counts of one operator on one mesh (`domain_count_study`).
+
+    Attributes
+    ----------
+    indices : ndarray of int
+        1..n.
+    counts : ndarray of int
+    courant : ndarray of int
+        The discrete bound with the allowance for multiple eigenvalues (`ng.courant_report`).
+    holds : bool
+        Every count within its bound.
+    """
+
+    indices: np.ndarray
+    counts: np.ndarray
+    courant: np.ndarray
+    holds: bool
+
+    def to_dict(self) -> dict:
+        """Plain values for JSON."""
+        out = {k: getattr(self, k).tolist() for k in ("indices", "counts", "courant")}
+        out["holds"] = self.holds
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class CollectionStudy:
+    """A study's value for each mesh of a collection, and the meshes that failed.
+
+    Attributes
+    ----------
+    models : dict
+        Mesh name -> its value (`NodalLengths`, or operator kind -> `DomainCounts`).
+    failures : tuple of Failure
+    """
+
+    models: dict
+    failures: tuple = ()
+
+    def to_dict(self) -> dict:
+        """Plain values for JSON."""
+        models = {
+            name: value.to_dict()
+            if hasattr(value, "to_dict")
+            else {kind: v.to_dict() for kind, v in value.items()}
+            for name, value in self.models.items()
+        }
+        return {"models": models, "failures": [f.to_dict() for f in self.failures]}
+
+
+def _lengths(mesh: Mesh, kind: str, n: int, cache_dir) -> NodalLengths:
+    spectrum = cached_eigenpairs(mesh, kind, n, cache_dir)
+    indices = np.arange(2, n + 1)
+    lengths = np.array([nodal_set(spectrum, int(i)).length for i in indices])
+    values = spectrum.eigenvalues[indices - 1]
+    return NodalLengths(
+        _readonly(indices),
+        _readonly(values),
+        _readonly(lengths),
+        _readonly(lengths / (np.sqrt(values) * mesh.area)),
+    )
+
+
+def nodal_length_study(
+    meshes: dict, kind: str = "fem_cubic", n: int = 50, cache_dir=None
+) -> CollectionStudy:
     """Figure 5: ``L(Gamma_i) / sqrt(lambda_i)`` for ``i = 2..n`` on each mesh.
+
+    A mesh whose spectrum or nodal sets cannot be computed is recorded in ``failures``; the
+    others are measured.
 
     Parameters
     ----------
@@ -96,33 +202,40 @@ def nodal_length_study(meshes: dict, kind: str = "fem_cubic", n: int = 50, cache
 
     Returns
     -------
-    dict
-        Name -> dict with ``indices`` (2..n), ``eigenvalues``, ``lengths`` (``L(Gamma_i)``) and
-        ``ratio`` = ``L / (sqrt(lambda) A)``: divided by the area ``A`` as well, which makes it
-        independent of the mesh's scale (``L`` scales like s, ``sqrt(lambda)`` like 1/s).
+    CollectionStudy
+        Name -> `NodalLengths`.
 
     Raises
     ------
     MeshError
         `meshes` not a dict of meshes.
     """
-    out = {}
+    models, failures = {}, []
     for name, mesh in _checked_meshes(meshes, "nodal_length_study").items():
-        spectrum = cached_eigenpairs(mesh, kind, n, cache_dir)
-        indices = np.arange(2, n + 1)
-        lengths = np.array([nodal_set(spectrum, int(i)).length for i in indices])
-        values = spectrum.eigenvalues[indices - 1]
-        out[name] = {
-            "indices": indices,
-            "eigenvalues": values,
-            "lengths": lengths,
-            "ratio": lengths / (np.sqrt(values) * mesh.area),
-        }
-    return out
+        value = attempt(
+            lambda mesh=mesh: _lengths(mesh, kind, n, cache_dir), failures, "lengths", name
+        )
+        if value is not None:
+            models[name] = value
+    return CollectionStudy(models, tuple(failures))
 
 
-def domain_count_study(meshes: dict, kinds=COUNT_KINDS, n: int = 50, cache_dir=None) -> dict:
+def _counts(mesh: Mesh, kind: str, n: int, cache_dir) -> DomainCounts:
+    report = courant_report(cached_eigenpairs(mesh, kind, n, cache_dir))
+    return DomainCounts(
+        _readonly(report.indices),
+        _readonly(report.counts),
+        _readonly(report.bounds),
+        bool(report.all_hold),
+    )
+
+
+def domain_count_study(
+    meshes: dict, kinds=COUNT_KINDS, n: int = 50, cache_dir=None
+) -> CollectionStudy:
     """Figure 6: the number of nodal domains of eigenfunctions ``1..n`` for several operators.
+
+    An operator that fails on a mesh is recorded in ``failures``; the rest are counted.
 
     Parameters
     ----------
@@ -137,36 +250,37 @@ def domain_count_study(meshes: dict, kinds=COUNT_KINDS, n: int = 50, cache_dir=N
 
     Returns
     -------
-    dict
-        Name -> kind -> dict with ``indices`` (1..n), ``counts`` and ``courant`` (the discrete
-        bound with the allowance for multiple eigenvalues, `ng.courant_report`).
+    CollectionStudy
+        Name -> kind -> `DomainCounts`.
 
     Raises
     ------
     MeshError
         `meshes` not a dict of meshes.
     """
-    out = {}
+    models, failures = {}, []
     for name, mesh in _checked_meshes(meshes, "domain_count_study").items():
-        out[name] = {}
+        by_kind = {}
         for kind in kinds:
-            spectrum = cached_eigenpairs(mesh, kind, n, cache_dir)
-            report = courant_report(spectrum)
-            out[name][kind] = {
-                "indices": np.asarray(report.indices),
-                "counts": np.asarray(report.counts),
-                "courant": np.asarray(report.bounds),
-                "holds": bool(report.all_hold),
-            }
-    return out
+            value = attempt(
+                lambda mesh=mesh, kind=kind: _counts(mesh, kind, n, cache_dir),
+                failures,
+                "counts",
+                f"{name} ({kind})",
+            )
+            if value is not None:
+                by_kind[kind] = value
+        if by_kind:
+            models[name] = by_kind
+    return CollectionStudy(models, tuple(failures))
 
 
 def plot_nodal_lengths(result: dict, path) -> Path:
-    """Figure 5 as a PNG: the normalised nodal length of each model against i.
+    """Figure 5 as a PNG: the normalized nodal length of each model against i.
 
     Parameters
     ----------
-    result : dict
+    result : CollectionStudy
         From `nodal_length_study`.
     path : str or os.PathLike
         The PNG file.
@@ -175,12 +289,12 @@ def plot_nodal_lengths(result: dict, path) -> Path:
     -------
     Path
     """
-    from ..render import headless_pyplot
+    from matplotlib.figure import Figure
 
-    plt = headless_pyplot()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for name, row in result.items():
-        ax.plot(row["indices"], row["ratio"], ".-", label=name)
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
+    for name, row in result.models.items():
+        ax.plot(row.indices, row.ratio, ".-", label=name)
     ax.axhline(RANDOM_WAVE_RATIO, color="black", ls=":", label=r"random waves $1/(2\sqrt{2})$")
     ax.set_xlabel("eigenfunction i")
     ax.set_ylabel(r"$L(\Gamma_i)\,/\,(\sqrt{\lambda_i}\,A)$")
@@ -194,7 +308,7 @@ def plot_domain_counts(result: dict, path) -> Path:
 
     Parameters
     ----------
-    result : dict
+    result : CollectionStudy
         From `domain_count_study`.
     path : str or os.PathLike
         The PNG file.
@@ -203,15 +317,16 @@ def plot_domain_counts(result: dict, path) -> Path:
     -------
     Path
     """
-    from ..render import headless_pyplot
+    from matplotlib.figure import Figure
 
-    plt = headless_pyplot()
-    fig, axes = plt.subplots(1, len(result), figsize=(3.6 * len(result), 3.4), squeeze=False)
-    for ax, (name, by_kind) in zip(axes[0], result.items(), strict=True):
+    panels = max(len(result.models), 1)
+    fig = Figure(figsize=(3.6 * panels, 3.4))
+    axes = fig.subplots(1, panels, squeeze=False)
+    for ax, (name, by_kind) in zip(axes[0], result.models.items(), strict=False):
         for kind, row in by_kind.items():
-            ax.plot(row["indices"], row["counts"], ".-", label=kind)
+            ax.plot(row.indices, row.counts, ".-", label=kind)
         first = next(iter(by_kind.values()))
-        ax.plot(first["indices"], first["indices"], ":", color="grey", label="i (Courant)")
+        ax.plot(first.indices, first.indices, ":", color="grey", label="i (Courant)")
         ax.set_title(name)
         ax.set_xlabel("eigenfunction i")
     axes[0, 0].set_ylabel("nodal domains")

@@ -14,13 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..eigen import Spectrum
-from ..errors import MeshError, NodalGraphError
+from ..baselines import kmeans_segmentation
+from ..composition import protrusion_composition
+from ..errors import MeshError, NodalError, NodalGraphError
 from ..mesh import Mesh, load_mesh
-from ..nodal import NodalError, nodal_domains
-from ..segmentation import compose_segmentation
+from ..nodal import nodal_domains
 from ..segmentation_metrics import rand_index, segmentation_errors
 from ._data import cached_eigenpairs, data_root, save_figure
+from .failures import attempt, format_failures
 
 
 @dataclass(frozen=True)
@@ -154,174 +155,104 @@ def load_psb(root=None, classes=None, limit_per_class: int | None = None) -> lis
     return models
 
 
-#: Defaults of `protrusion_composition`, fixed before the benchmark run (see its Notes).
-CAP_CUT_RATIO = 1.0 / np.sqrt(2.0)
-HALF_CUT_RATIO = 0.5
-HALF_FRACTION = 0.4
-MIN_FRACTION = 0.005
-
-
-def cut_ratio(decomposition) -> np.ndarray:
-    """Each domain's boundary length relative to the cut of a round sphere of the same area.
-
-    A round sphere of area ``A`` split into a cap of area fraction ``a`` and its complement has a
-    cut circle of length ``sqrt(4 pi A a (1 - a))`` (the cap of height ``h = 2 R a`` has radius
-    ``sqrt(h (2R - h))``). The ratio is 1 for every cap of a sphere, small for a domain cut off at
-    a neck (a limb: its boundary is the limb's girth, its area its length times that girth).
-
-    Parameters
-    ----------
-    decomposition : NodalDecomposition
-
-    Returns
-    -------
-    ndarray, shape (n_domains,)
-        ``boundary_lengths / sqrt(4 pi A_d (1 - A_d / A))``, ``A`` the mesh's area (inf for a
-        domain covering everything).
-    """
-    total = decomposition.mesh.area
-    areas = decomposition.areas
-    sphere_cut = np.sqrt(4.0 * np.pi * areas * np.clip(1.0 - areas / total, 0.0, None))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(sphere_cut > 0, decomposition.boundary_lengths / sphere_cut, np.inf)
-
-
-def protrusion_composition(
-    spectrum,
-    n: int = 15,
-    *,
-    cap_ratio: float = CAP_CUT_RATIO,
-    half_ratio: float = HALF_CUT_RATIO,
-    half_fraction: float = HALF_FRACTION,
-    min_fraction: float = MIN_FRACTION,
-):
-    """An automatic composition of nodal domains: the parts cut off by short nodal lines.
-
-    Reuter et al. 2009 (Section 4.2, Figure 12) compose by hand the head, arms and legs, each
-    taken from the eigenfunction that cuts it off best. This picks such domains automatically
-    from eigenfunctions ``2..n``:
-
-    1. candidates: domains of at least `min_fraction` of the area whose `cut_ratio` is below
-       `cap_ratio` (below `half_ratio` when they cover more than `half_fraction` of the area:
-       splitting a shape in two needs a clear neck). The whole boundary counts, so a part
-       attached at both ends (a cup's handle, a chair's bar) qualifies when both cuts are short;
-    2. greedy in ascending cut ratio, a candidate is kept unless it partly overlaps a kept one
-       (nested parts, a hand inside an arm, are kept: overlap above 90% of the smaller and the
-       smaller under half the larger);
-    3. `ng.compose_segmentation` paints the kept domains from the largest to the smallest (so
-       nested parts stay visible) and splits the rest into its connected components.
-
-    Parameters
-    ----------
-    spectrum : Spectrum
-        At least `n` eigenpairs of a closed mesh.
-    n : int
-        The last eigenfunction index considered (the paper looks at the first 15).
-    cap_ratio, half_ratio, half_fraction, min_fraction : float
-        The thresholds above.
-
-    Returns
-    -------
-    Segmentation
-
-    Raises
-    ------
-    NodalError
-        `spectrum` not a Spectrum, or `n` outside ``2..spectrum.k``.
-
-    Notes
-    -----
-    The criterion is intrinsic (area and nodal-line length) and scale free. Every choice (the
-    thresholds, keeping nested parts, counting every boundary loop) was made on a third of the
-    development models (ids ending in 1, 4 or 7; ``design`` in `psb_study`), the other two thirds
-    were only scored afterwards. ``1/sqrt(2)`` is the ratio of the cap of a cylinder of radius r
-    and length r at small area fraction (``2 pi r / sqrt(4 pi 2 pi r^2)``): a part at least as
-    long as it is wide; ``1/2`` for halves.
-    """
-    if not isinstance(spectrum, Spectrum):
-        raise NodalError(
-            "protrusion_composition: spectrum must be a Spectrum (from ng.eigensolve), got "
-            f"{type(spectrum).__name__}"
-        )
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 2 <= n <= spectrum.k:
-        raise NodalError(f"protrusion_composition: n must lie in 2..{spectrum.k}, got {n!r}")
-    decompositions = [nodal_domains(spectrum, i) for i in range(2, int(n) + 1)]
-    return _compose_protrusions(
-        spectrum, decompositions, cap_ratio, half_ratio, half_fraction, min_fraction
-    )
-
-
-def _compose_protrusions(
-    spectrum, decompositions, cap_ratio, half_ratio, half_fraction, min_fraction
-):
-    """`protrusion_composition` from the decompositions of eigenfunctions 2..n, in order."""
-    mesh = spectrum.operator.mesh
-    total = mesh.area
-    candidates = []
-    for i, decomposition in enumerate(decompositions, start=2):
-        fraction = decomposition.areas / total
-        ratio = cut_ratio(decomposition)
-        limit = np.where(fraction > half_fraction, half_ratio, cap_ratio)
-        chosen = (fraction >= min_fraction) & (ratio < limit)
-        for domain in np.flatnonzero(chosen):
-            mask = decomposition.face_labels == domain
-            candidates.append((float(ratio[domain]), i, int(domain), mask))
-    candidates.sort(key=lambda c: (c[0], c[1], c[2]))
-    weights = mesh.face_areas
-    kept = []
-    for candidate in candidates:
-        mask = candidate[3]
-        area = weights[mask].sum()
-        compatible = True
-        for other in kept:
-            common = weights[mask & other[3]].sum()
-            if common == 0:
-                continue
-            small, large = sorted((area, weights[other[3]].sum()))
-            if not (common > 0.9 * small and small < 0.5 * large):
-                compatible = False
-                break
-        if compatible:
-            kept.append(candidate)
-    kept.sort(key=lambda c: (-weights[c[3]].sum(), c[1], c[2]))
-    return compose_segmentation(spectrum, [(i, d) for _, i, d, _ in kept])
-
-
-def kmeans_segmentation(mesh: Mesh, n_segments: int, random_state: int = 0) -> np.ndarray:
-    """The k-means baseline: cluster vertex positions, label each face by its centroid's cluster.
-
-    Parameters
-    ----------
-    mesh : Mesh
-    n_segments : int
-    random_state : int
-
-    Returns
-    -------
-    ndarray of int, shape (n_faces,)
-
-    Raises
-    ------
-    NodalError
-        `n_segments` not an integer.
-    """
-    from sklearn.cluster import KMeans
-
-    if isinstance(n_segments, bool) or not isinstance(n_segments, (int, np.integer)):
-        raise NodalError(f"kmeans_segmentation: n_segments must be an integer, got {n_segments!r}")
-
-    n_segments = int(min(max(n_segments, 1), mesh.n_vertices))
-    model = KMeans(n_clusters=n_segments, n_init=4, random_state=random_state)
-    model.fit(mesh.vertices)
-    return model.predict(mesh.vertices[mesh.faces].mean(axis=1)).astype(np.int64)
-
-
 MEASURES = ("rand_index", "gce", "lce", "cut_discrepancy")
+
+
+def _readonly(values, dtype=None) -> np.ndarray:
+    array = np.array(values, dtype=dtype)
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class Scores:
+    """One method's distances to the human segmentations, one entry a model (Chen et al. 2009).
+
+    Attributes
+    ----------
+    rand_index, gce, lce : ndarray, shape (m,)
+        ``1 - RI``, the global and the local consistency error, each averaged over the model's
+        human segmentations.
+    cut_discrepancy : ndarray, shape (m,), or None
+        Averaged over the human segmentations where defined; None for the humans against each
+        other (it would need one shortest-path field per pair).
+    """
+
+    rand_index: np.ndarray
+    gce: np.ndarray
+    lce: np.ndarray
+    cut_discrepancy: np.ndarray | None = None
+
+    @classmethod
+    def of_rows(cls, rows: list, with_cut: bool) -> Scores:
+        """From one `SegmentationErrors`-like dict a model."""
+        names = MEASURES if with_cut else MEASURES[:3]
+        return cls(**{m: _readonly([row[m] for row in rows], float) for m in names})
+
+    def to_dict(self) -> dict:
+        """Measure name -> list of values, for JSON."""
+        names = MEASURES if self.cut_discrepancy is not None else MEASURES[:3]
+        return {m: getattr(self, m).tolist() for m in names}
+
+
+@dataclass(frozen=True, eq=False)
+class PSBResult:
+    """The benchmark study's per-model results (`psb_study`), and the models that failed.
+
+    Attributes
+    ----------
+    kind : str
+        The operator.
+    indices : ndarray, shape (n - 1,)
+        Eigenfunction indices 2..n.
+    model_ids : ndarray of int, shape (m,)
+        The models scored (failed ones are left out and listed in `failures`).
+    classes : ndarray of str, shape (m,)
+    single : ndarray, shape (m, n - 1)
+        ``1 - RI`` of each eigenfunction's nodal domains, averaged over the human segmentations.
+    n_segments : ndarray of int, shape (m,)
+        Segments of the composition.
+    composition, kmeans, human : Scores
+        `ng.protrusion_composition`, `ng.kmeans_segmentation` with as many segments, and the
+        human segmentations against each other.
+    design : ndarray of bool, shape (m,)
+        The models the composition's thresholds were chosen on (ids ending in 1, 4, 7).
+    failures : tuple of Failure
+        Each model that could not be scored, with its file and error.
+    """
+
+    kind: str
+    indices: np.ndarray
+    model_ids: np.ndarray
+    classes: np.ndarray
+    single: np.ndarray
+    n_segments: np.ndarray
+    composition: Scores
+    kmeans: Scores
+    human: Scores
+    design: np.ndarray
+    failures: tuple = ()
+
+    def to_dict(self) -> dict:
+        """Plain values for JSON."""
+        return {
+            "kind": self.kind,
+            "indices": self.indices.tolist(),
+            "model_ids": self.model_ids.tolist(),
+            "classes": self.classes.tolist(),
+            "single": self.single.tolist(),
+            "n_segments": self.n_segments.tolist(),
+            "composition": self.composition.to_dict(),
+            "kmeans": self.kmeans.to_dict(),
+            "human": self.human.to_dict(),
+            "design": self.design.tolist(),
+            "failures": [failure.to_dict() for failure in self.failures],
+        }
 
 
 def _against_humans(labels, humans, mesh=None) -> dict:
     """Each measure averaged over the human segmentations (NaN cut discrepancies skipped)."""
-    rows = [segmentation_errors(labels, human, mesh) for human in humans]
+    rows = [segmentation_errors(labels, human, mesh=mesh).to_dict() for human in humans]
     result = {}
     for key in rows[0]:
         values = np.array([row[key] for row in rows])
@@ -337,13 +268,33 @@ def _human_consistency(humans) -> dict:
     A model with a single human segmentation has no pair: NaN.
     """
     rows = [
-        segmentation_errors(humans[p], humans[q])
+        segmentation_errors(humans[p], humans[q]).to_dict()
         for p in range(len(humans))
         for q in range(p + 1, len(humans))
     ]
     if not rows:
         return {measure: float("nan") for measure in MEASURES[:3]}
     return {key: float(np.mean([row[key] for row in rows])) for key in rows[0]}
+
+
+def _score_model(model: PSBModel, kind: str, n: int, cache_dir) -> dict:
+    """Every number `psb_study` keeps of one model."""
+    mesh = model.load_mesh()
+    humans = model.load_segmentations(mesh.n_faces)
+    spectrum = cached_eigenpairs(mesh, kind, n, cache_dir)
+    single = [
+        np.mean([1.0 - rand_index(nodal_domains(spectrum, i).face_labels, h) for h in humans])
+        for i in range(2, n + 1)
+    ]
+    composed = protrusion_composition(spectrum, n)
+    kmeans = kmeans_segmentation(mesh, composed.n_segments)
+    return {
+        "single": single,
+        "n_segments": composed.n_segments,
+        "composition": _against_humans(composed.face_labels, humans, mesh),
+        "kmeans": _against_humans(kmeans, humans, mesh),
+        "human": _human_consistency(humans),
+    }
 
 
 def psb_study(
@@ -355,14 +306,16 @@ def psb_study(
     limit_per_class: int | None = None,
     cache_dir=None,
     progress: bool = False,
-) -> dict:
+) -> PSBResult:
     """Nodal-domain segmentations and baselines against the benchmark's human segmentations.
 
     For every model: the human segmentations against each other; the nodal domains of each
-    eigenfunction ``i = 2..n`` (Rand index); `protrusion_composition`; and k-means on vertex
-    positions with as many segments as the composition found (so that the baseline gets no
-    information the composition does not have). Distances follow Chen et al. 2009: each method
-    against every human segmentation of the model, averaged.
+    eigenfunction ``i = 2..n`` (Rand index); `ng.protrusion_composition`; and
+    `ng.kmeans_segmentation` with as many segments as the composition found (so that the
+    baseline gets no information the composition does not have). Distances follow Chen et al.
+    2009: each method against every human segmentation of the model, averaged. A model that
+    cannot be scored (an unreadable or invalid mesh, a failed solve) is recorded in `failures`
+    and the study goes on with the others.
 
     Parameters
     ----------
@@ -381,13 +334,7 @@ def psb_study(
 
     Returns
     -------
-    dict
-        ``model_ids`` (m,), ``classes`` (m,), ``indices`` (n - 1,) = 2..n, ``single`` (m, n - 1)
-        1 - RI of each eigenfunction's domains, ``composition`` and ``kmeans``: dicts of measure
-        -> (m,) arrays (Rand index as 1 - RI, GCE, LCE, cut discrepancy), ``human``: dict of
-        measure -> (m,) (no cut discrepancy: it needs one shortest-path field per pair),
-        ``n_segments`` (m,) of the composition, ``design`` (m,) bool: the models the
-        composition's thresholds were chosen on.
+    PSBResult
 
     Raises
     ------
@@ -398,124 +345,134 @@ def psb_study(
     """
     from tqdm import tqdm
 
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+    if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 2:
         raise NodalError(f"psb_study: n must be an integer >= 2, got {n!r}")
+    n = int(n)
     models = load_psb(root, classes, limit_per_class)
-    indices = np.arange(2, n + 1)
-    out = {
-        "model_ids": [],
-        "classes": [],
-        "single": [],
-        "n_segments": [],
-        "composition": {m: [] for m in MEASURES},
-        "kmeans": {m: [] for m in MEASURES},
-        "human": {m: [] for m in MEASURES[:3]},
-    }
+    scored, rows, failures = [], [], []
     for model in tqdm(models, disable=not progress, desc="PSB models"):
-        mesh = model.load_mesh()
-        humans = model.load_segmentations(mesh.n_faces)
-        spectrum = cached_eigenpairs(mesh, kind, n, cache_dir)
-        out["model_ids"].append(model.model_id)
-        out["classes"].append(model.class_name)
-        decompositions = [nodal_domains(spectrum, int(i)) for i in indices]
-        out["single"].append(
-            [
-                np.mean([1.0 - rand_index(d.face_labels, human) for human in humans])
-                for d in decompositions
-            ]
+        row = attempt(
+            lambda model=model: _score_model(model, kind, n, cache_dir),
+            failures,
+            "psb",
+            f"model {model.model_id} ({model.class_name})",
+            model.mesh_path,
         )
-        composed = _compose_protrusions(
-            spectrum, decompositions, CAP_CUT_RATIO, HALF_CUT_RATIO, HALF_FRACTION, MIN_FRACTION
-        )
-        out["n_segments"].append(composed.n_segments)
-        for key, labels in (
-            ("composition", composed.face_labels),
-            ("kmeans", kmeans_segmentation(mesh, composed.n_segments)),
-        ):
-            for measure, value in _against_humans(labels, humans, mesh).items():
-                out[key][measure].append(value)
-        for measure, value in _human_consistency(humans).items():
-            out["human"][measure].append(value)
-    result = {
-        "model_ids": np.array(out["model_ids"]),
-        "classes": np.array(out["classes"]),
-        "indices": indices,
-        "single": np.array(out["single"]).reshape(len(models), indices.size),
-        "n_segments": np.array(out["n_segments"]),
-        "kind": kind,
-    }
-    for key in ("composition", "kmeans", "human"):
-        result[key] = {m: np.array(v) for m, v in out[key].items()}
-    result["design"] = np.isin(result["model_ids"] % 10, (1, 4, 7))
-    return result
+        if row is not None:
+            scored.append(model)
+            rows.append(row)
+    model_ids = _readonly([m.model_id for m in scored], np.int64)
+    return PSBResult(
+        kind=kind,
+        indices=_readonly(np.arange(2, n + 1)),
+        model_ids=model_ids,
+        classes=_readonly([m.class_name for m in scored], str),
+        single=_readonly(np.array([r["single"] for r in rows], float).reshape(len(rows), n - 1)),
+        n_segments=_readonly([r["n_segments"] for r in rows], np.int64),
+        composition=Scores.of_rows([r["composition"] for r in rows], True),
+        kmeans=Scores.of_rows([r["kmeans"] for r in rows], True),
+        human=Scores.of_rows([r["human"] for r in rows], False),
+        design=_readonly(np.isin(model_ids % 10, (1, 4, 7))),
+        failures=tuple(failures),
+    )
 
 
-def psb_table(result: dict) -> dict:
+@dataclass(frozen=True)
+class PSBTable:
+    """Per-class and overall mean ``1 - RI`` of every method (`psb_table`).
+
+    Attributes
+    ----------
+    best_index : int or None
+        The single eigenfunction index best on average over all models (None without models).
+    rows : dict
+        Class name (and ``"overall"``, ``"overall (design)"``, ``"overall (held out)"``) ->
+        dict of method -> mean ``1 - RI``; methods ``human``, ``best single index``, ``best
+        index per model (oracle)``, ``k-means``, ``composition``.
+    failures : tuple of Failure
+        The models left out.
+    """
+
+    best_index: int | None
+    rows: dict
+    failures: tuple = ()
+
+    def to_dict(self) -> dict:
+        """Plain values for JSON."""
+        return {
+            "best_index": self.best_index,
+            "rows": self.rows,
+            "failures": [failure.to_dict() for failure in self.failures],
+        }
+
+
+def psb_table(result: PSBResult) -> PSBTable:
     """Per-class and overall mean 1 - RI of every method.
 
     Parameters
     ----------
-    result : dict
+    result : PSBResult
         From `psb_study`.
 
     Returns
     -------
-    dict
-        ``best_index``: the single eigenfunction index best on average over all models;
-        ``rows``: class name (and ``"overall"``, ``"overall (design)"``, ``"overall (held
-        out)"``) -> dict of method -> mean 1 - RI, methods ``human``, ``best single index``,
-        ``best index per model (oracle)``, ``k-means``, ``composition``.
+    PSBTable
     """
-    single = result["single"]
+    if result.model_ids.size == 0:
+        return PSBTable(None, {}, result.failures)
+    single = result.single
     best = int(np.argmin(single.mean(axis=0)))
     per_model = {
-        "human": result["human"]["rand_index"],
+        "human": result.human.rand_index,
         "best single index": single[:, best],
         "best index per model (oracle)": single.min(axis=1),
-        "k-means": result["kmeans"]["rand_index"],
-        "composition": result["composition"]["rand_index"],
+        "k-means": result.kmeans.rand_index,
+        "composition": result.composition.rand_index,
     }
-    groups = {name: result["classes"] == name for name in np.unique(result["classes"])}
-    groups["overall"] = np.ones(result["classes"].size, dtype=bool)
-    groups["overall (design)"] = result["design"]
-    groups["overall (held out)"] = ~result["design"]
+    groups = {name: result.classes == name for name in np.unique(result.classes)}
+    groups["overall"] = np.ones(result.classes.size, dtype=bool)
+    groups["overall (design)"] = result.design
+    groups["overall (held out)"] = ~result.design
     rows = {
-        name: {method: float(values[mask].mean()) for method, values in per_model.items()}
+        str(name): {method: float(values[mask].mean()) for method, values in per_model.items()}
         for name, mask in groups.items()
         if mask.any()
     }
-    return {"best_index": int(result["indices"][best]), "rows": rows}
+    return PSBTable(int(result.indices[best]), rows, result.failures)
 
 
-def format_psb_table(table: dict) -> str:
-    """The table of `psb_table` as Markdown text.
+def format_psb_table(table: PSBTable) -> str:
+    """The table of `psb_table` as Markdown text, with the models that failed.
 
     Parameters
     ----------
-    table : dict
+    table : PSBTable
         From `psb_table`.
 
     Returns
     -------
     str
-        A Markdown table, one row a class, one column a method, and a line naming the best
-        single index.
+        A Markdown table, one row a class, one column a method, a line naming the best single
+        index, and the list of failed models (if any).
     """
-    methods = list(next(iter(table["rows"].values())))
+    failed = format_failures(table.failures)
+    if not table.rows:
+        return "No model could be scored." + failed
+    methods = list(next(iter(table.rows.values())))
     header = "| class | " + " | ".join(methods) + " |"
     lines = [header, "|" + "---|" * (len(methods) + 1)]
-    for name, row in table["rows"].items():
+    for name, row in table.rows.items():
         lines.append(f"| {name} | " + " | ".join(f"{row[m]:.3f}" for m in methods) + " |")
-    lines.append(f"\n(1 - RI, face pairs; best single index: i = {table['best_index']})")
-    return "\n".join(lines)
+    lines.append(f"\n(1 - RI, face pairs; best single index: i = {table.best_index})")
+    return "\n".join(lines) + failed
 
 
-def plot_psb(result: dict, path) -> Path:
+def plot_psb(result: PSBResult, path) -> Path:
     """A bar chart of the per-class 1 - RI of every method, written as a PNG.
 
     Parameters
     ----------
-    result : dict
+    result : PSBResult
         From `psb_study`.
     path : str or os.PathLike
         The PNG file.
@@ -524,16 +481,16 @@ def plot_psb(result: dict, path) -> Path:
     -------
     Path
     """
-    from ..render import headless_pyplot
+    from matplotlib.figure import Figure
 
-    plt = headless_pyplot()
     table = psb_table(result)
-    names = [name for name in table["rows"] if not name.startswith("overall (")]
-    methods = list(table["rows"][names[0]])
-    fig, ax = plt.subplots(figsize=(max(8, 0.6 * len(names)), 4))
-    width = 0.8 / len(methods)
+    names = [name for name in table.rows if not name.startswith("overall (")]
+    methods = list(table.rows[names[0]]) if names else []
+    fig = Figure(figsize=(max(8, 0.6 * len(names)), 4))
+    ax = fig.subplots()
+    width = 0.8 / max(len(methods), 1)
     for j, method in enumerate(methods):
-        values = [table["rows"][name][method] for name in names]
+        values = [table.rows[name][method] for name in names]
         ax.bar(
             np.arange(len(names)) + (j - len(methods) / 2 + 0.5) * width,
             values,
@@ -543,8 +500,10 @@ def plot_psb(result: dict, path) -> Path:
     ax.set_xticks(np.arange(len(names)), names, rotation=60, ha="right")
     ax.set_ylabel("1 - Rand index")
     ax.set_title(
-        f"Princeton Segmentation Benchmark ({result['kind']}, best single i = "
-        f"{table['best_index']})"
+        f"Princeton Segmentation Benchmark ({result.kind}, best single i = {table.best_index}"
+        + (f", {len(result.failures)} models failed" if result.failures else "")
+        + ")"
     )
-    ax.legend(fontsize=7)
+    if methods:
+        ax.legend(fontsize=7)
     return save_figure(fig, path)

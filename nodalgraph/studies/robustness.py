@@ -11,198 +11,120 @@ one-to-one matching of labels (Hungarian matching on the contingency table; Kuhn
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.optimize import linear_sum_assignment
-from scipy.spatial import cKDTree
 
 from ..eigen import Spectrum
 from ..errors import MeshError, NodalError
 from ..mesh import Mesh, load_mesh
 from ..nodal import nodal_domains
+from ..perturb import NOISE_FRACTION, add_noise, simplify, transfer_face_labels
 from ..render import render_segmentations
-from ..segmentation_metrics import _pair, rand_index
+from ..segmentation_metrics import match_labels, rand_index
 from ._data import cached_eigenpairs, data_root, save_figure
-
-#: Reuter et al. 2009, Section 4.2 and Figure 13.
-NOISE_FRACTION = 0.02
+from .failures import attempt
 
 
-def add_noise(mesh: Mesh, sigma_fraction: float = NOISE_FRACTION, random_state=0) -> Mesh:
-    """Displace every vertex by isotropic Gaussian noise of ``sigma = fraction * radius``.
+def _readonly(values, dtype=None) -> np.ndarray:
+    array = np.array(values, dtype=dtype)
+    array.flags.writeable = False
+    return array
 
-    Parameters
+
+@dataclass(frozen=True, eq=False)
+class Comparison:
+    """The nodal segmentations of two versions of a shape, index by index.
+
+    Attributes
     ----------
-    mesh : Mesh
-    sigma_fraction : float
-        Standard deviation of each coordinate's displacement, as a fraction of
-        ``mesh.bounding_radius`` (2% in Reuter et al. 2009, Figure 13).
-    random_state : int or numpy.random.Generator
-        The same seed gives the same noise in every process.
-
-    Returns
-    -------
-    Mesh
-        Same faces, displaced vertices.
-
-    Raises
-    ------
-    MeshError
-        A negative or non-finite `sigma_fraction`, or noise so large that a face degenerates.
+    indices : ndarray of int, shape (p,)
+        Eigenfunction indices (1-based).
+    counts_reference, counts_other : ndarray of int, shape (p,)
+        Nodal domains of each version.
+    rand_error : ndarray, shape (p,)
+        ``1 - RI`` between the segmentations of the reference mesh's faces.
+    matched_agreement : ndarray, shape (p,)
+        Area fraction whose labels agree after Hungarian matching (`ng.match_labels`).
+    neighbor_rand_error : ndarray, shape (p,)
+        The least ``1 - RI`` between eigenfunction i of the reference and eigenfunctions i - 1,
+        i, i + 1 of the other: it separates segmentations that changed from eigenvalues that
+        merely swapped order (close eigenvalues swap under small perturbations; Reuter et al.
+        2009, Section 4.2).
+    name : str
+        The shape ("" when not given).
+    sigma : float or None
+        The noise's absolute standard deviation (`noise_study`).
+    n_vertices : tuple of int or None
+        The vertex counts of the two versions (`simplification_study`).
     """
-    if not isinstance(sigma_fraction, (int, float, np.number)) or not (
-        np.isfinite(sigma_fraction) and sigma_fraction >= 0
-    ):
-        raise MeshError(
-            f"add_noise: sigma_fraction must be a finite number >= 0, got {sigma_fraction!r}"
-        )
-    rng = np.random.default_rng(random_state)
-    sigma = sigma_fraction * mesh.bounding_radius
-    vertices = mesh.vertices + rng.normal(0.0, sigma, size=mesh.vertices.shape)
-    return Mesh(vertices, mesh.faces, name=f"{mesh.name} + noise({sigma_fraction:g} R)")
+
+    indices: np.ndarray
+    counts_reference: np.ndarray
+    counts_other: np.ndarray
+    rand_error: np.ndarray
+    matched_agreement: np.ndarray
+    neighbor_rand_error: np.ndarray
+    name: str = ""
+    sigma: float | None = None
+    n_vertices: tuple | None = None
+
+    def to_dict(self) -> dict:
+        """Plain values for JSON."""
+        out = {
+            key: getattr(self, key).tolist()
+            for key in (
+                "indices",
+                "counts_reference",
+                "counts_other",
+                "rand_error",
+                "matched_agreement",
+                "neighbor_rand_error",
+            )
+        }
+        out.update(name=self.name, sigma=self.sigma, n_vertices=self.n_vertices)
+        return out
 
 
-def simplify(mesh: Mesh, n_vertices: int = 1500, aggressiveness: float = 7.0) -> Mesh:
-    """A simplified version of a mesh with about `n_vertices` vertices (quadric edge collapse).
+@dataclass(frozen=True, eq=False)
+class PoseComparison:
+    """Every pose of a family against its reference pose (`pose_study`).
 
-    Through fast-simplification (the Fast Quadric Mesh Simplification of Forstmann, after
-    Garland & Heckbert 1997), then validated as a `Mesh`.
-
-    Parameters
+    Attributes
     ----------
-    mesh : Mesh
-    n_vertices : int
-        The target count (the result is within a few percent).
-    aggressiveness : float
-        fast-simplification's parameter (higher: faster, lower quality).
-
-    Returns
-    -------
-    Mesh
-
-    Raises
-    ------
-    MeshError
-        A target outside ``4..n_vertices - 1``, or a decimated mesh that is not a valid, closed
-        (if the input is), one-piece mesh of the input's genus: the message says which check failed.
+    names : tuple of str
+        The reference, then the poses compared (failed poses are left out).
+    indices : ndarray of int, shape (p,)
+    counts : ndarray of int, shape (n_poses + 1, p)
+        Nodal domains, the reference first.
+    rand_error, matched_agreement, neighbor_rand_error : ndarray, shape (n_poses, p)
+        As in `Comparison`, one row a pose.
+    failures : tuple of Failure
+        The poses that could not be compared, with their files and errors.
     """
-    try:
-        import fast_simplification
-    except ImportError:  # pragma: no cover - a declared dependency
-        raise MeshError(
-            "simplify needs fast-simplification (pip install fast-simplification)"
-        ) from None
-    if not isinstance(n_vertices, (int, np.integer)) or not 4 <= n_vertices < mesh.n_vertices:
-        raise MeshError(
-            f"simplify: n_vertices must lie in 4..{mesh.n_vertices - 1} for {mesh.name}, "
-            f"got {n_vertices!r}"
-        )
-    reduction = 1.0 - int(n_vertices) / mesh.n_vertices
-    points, triangles = fast_simplification.simplify(
-        np.array(mesh.vertices),
-        np.array(mesh.faces),
-        target_reduction=reduction,
-        agg=aggressiveness,
-    )
-    used = np.unique(triangles)
-    remap = np.full(points.shape[0], -1, dtype=np.int64)
-    remap[used] = np.arange(used.size)
-    name = f"{mesh.name} simplified to {used.size} vertices"
-    try:
-        simplified = Mesh(points[used], remap[triangles], name=name)
-    except MeshError as exc:
-        raise MeshError(
-            f"simplify: the decimated mesh is invalid ({exc}); try a larger n_vertices or a "
-            "lower aggressiveness"
-        ) from None
-    checks = {
-        "closed": simplified.is_closed == mesh.is_closed,
-        "one piece": simplified.n_components == mesh.n_components,
-        "genus": simplified.euler_characteristic == mesh.euler_characteristic,
-    }
-    failed = [name for name, ok in checks.items() if not ok]
-    if failed:
-        raise MeshError(
-            f"simplify: decimating {mesh.name} to {used.size} vertices changed its topology "
-            f"({', '.join(failed)}: Euler characteristic {mesh.euler_characteristic} -> "
-            f"{simplified.euler_characteristic}, components {mesh.n_components} -> "
-            f"{simplified.n_components}); try a larger n_vertices"
-        )
-    return simplified
+
+    names: tuple
+    indices: np.ndarray
+    counts: np.ndarray
+    rand_error: np.ndarray
+    matched_agreement: np.ndarray
+    neighbor_rand_error: np.ndarray
+    failures: tuple = ()
+
+    def to_dict(self) -> dict:
+        """Plain values for JSON."""
+        out = {"names": list(self.names)}
+        for key in ("indices", "counts", "rand_error", "matched_agreement", "neighbor_rand_error"):
+            out[key] = getattr(self, key).tolist()
+        out["failures"] = [failure.to_dict() for failure in self.failures]
+        return out
 
 
-def transfer_face_labels(source: Mesh, labels, target: Mesh) -> np.ndarray:
-    """Face labels of `source` carried to `target` by closest face centroid.
-
-    Parameters
-    ----------
-    source : Mesh
-    labels : array_like, shape (source.n_faces,)
-    target : Mesh
-        A mesh of the same surface (e.g. a simplified version).
-
-    Returns
-    -------
-    ndarray, shape (target.n_faces,)
-        For each target face, the label of the source face whose centroid is nearest its centroid
-        (a KD-tree; ties go to the lower face index).
-
-    Raises
-    ------
-    NodalError
-        `labels` not one per source face.
-    """
-    labels = np.asarray(labels)
-    if labels.shape != (source.n_faces,):
-        raise NodalError(
-            f"transfer_face_labels: labels must have shape ({source.n_faces},) (one per source "
-            f"face), got {labels.shape}"
-        )
-    tree = cKDTree(source.vertices[source.faces].mean(axis=1))
-    _, nearest = tree.query(target.vertices[target.faces].mean(axis=1))
-    return labels[nearest]
-
-
-def match_labels(reference, labels, weights=None) -> tuple[np.ndarray, float]:
-    """Rename `labels` to best agree with `reference` (Hungarian matching), and the agreement.
-
-    Parameters
-    ----------
-    reference, labels : array_like of int, shape (n_faces,)
-    weights : array_like, optional
-        Face weights (e.g. areas); default 1.
-
-    Returns
-    -------
-    matched : ndarray
-        `labels` renamed: a label matched to a reference label takes its name; unmatched labels
-        (when `labels` has more) get new names above the reference's.
-    agreement : float
-        Weighted fraction of faces whose matched label equals the reference label.
-
-    Raises
-    ------
-    NodalError
-        Labels that are not 1-D integers of one length, or bad weights (as `ng.rand_index`).
-    """
-    reference, labels, weights = _pair(reference, labels, weights)
-    ref_names, ref_index = np.unique(reference, return_inverse=True)
-    names, index = np.unique(labels, return_inverse=True)
-    overlap = sp.coo_matrix(
-        (weights, (index, ref_index)), shape=(names.size, ref_names.size)
-    ).toarray()
-    rows, cols = linear_sum_assignment(overlap, maximize=True)
-    new_names = np.empty(names.size, dtype=np.int64)
-    unmatched = np.setdiff1d(np.arange(names.size), rows)
-    new_names[rows] = ref_names[cols]
-    new_names[unmatched] = ref_names.max() + 1 + np.arange(unmatched.size)
-    agreement = overlap[rows, cols].sum() / weights.sum()
-    return new_names[index], float(agreement)
-
-
-def compare_segmentations(reference, other, indices=range(2, 16), transfer: bool = False) -> dict:
+def compare_segmentations(
+    reference, other, indices=range(2, 16), transfer: bool = False
+) -> Comparison:
     """Domain counts and agreement of the nodal segmentations of two versions of a shape.
 
     Parameters
@@ -210,26 +132,19 @@ def compare_segmentations(reference, other, indices=range(2, 16), transfer: bool
     reference, other : Spectrum
         Eigenpairs of the two versions (at least ``max(indices)`` of each).
     indices : iterable of int
-        Eigenfunction indices (1-based, as in `ng.nodal_domains`).
+        Eigenfunction indices (1-based, as in `ng.nodal_domains`), in ``1..min(k)``.
     transfer : bool
         The meshes differ in connectivity: carry the other's face labels to the reference mesh by
-        `transfer_face_labels`. Otherwise faces must correspond one to one.
+        `ng.transfer_face_labels`. Otherwise faces must correspond one to one.
 
     Returns
     -------
-    dict
-        ``indices``, ``counts_reference``, ``counts_other`` (domains per index),
-        ``rand_error`` (1 - RI between the segmentations of the reference mesh's faces),
-        ``matched_agreement`` (area fraction agreeing after Hungarian matching), and
-        ``neighbour_rand_error``: the least 1 - RI between eigenfunction i of the reference and
-        eigenfunctions i - 1, i, i + 1 of the other (within the computed ones), which separates
-        segmentations that changed from eigenvalues that merely swapped order (close eigenvalues
-        swap under small perturbations; Reuter et al. 2009, Section 4.2).
+    Comparison
 
     Raises
     ------
     NodalError
-        `reference` or `other` not a Spectrum.
+        `reference` or `other` not a Spectrum, or indices outside ``1..min(k)``.
     MeshError
         Without `transfer`, meshes with different faces.
     """
@@ -245,10 +160,17 @@ def compare_segmentations(reference, other, indices=range(2, 16), transfer: bool
             "compare_segmentations: the two meshes have different faces; pass transfer=True "
             "to carry labels by closest point"
         )
-    indices = np.asarray(list(indices), dtype=np.int64)
-    out = {"indices": indices, "counts_reference": [], "counts_other": []}
-    out["rand_error"], out["matched_agreement"], out["neighbour_rand_error"] = [], [], []
-    # Each decomposition of `other` serves as index i and as a neighbour of i - 1 and i + 1.
+    indices = list(indices)
+    top = min(reference.k, other.k)
+    if not indices or not all(
+        isinstance(i, (int, np.integer)) and not isinstance(i, (bool, np.bool_)) and 1 <= i <= top
+        for i in indices
+    ):
+        raise NodalError(
+            f"compare_segmentations: indices must be eigenfunction indices in 1..{top} (the "
+            f"smaller k), at least one, got {indices!r}"
+        )
+    # Each decomposition of `other` serves as index i and as a neighbor of i - 1 and i + 1.
     other_domains = {}
 
     def domains_of_other(j):
@@ -260,20 +182,29 @@ def compare_segmentations(reference, other, indices=range(2, 16), transfer: bool
             other_domains[j] = (decomposition.n_domains, labels)
         return other_domains[j]
 
-    for i in indices:
-        first = nodal_domains(reference, int(i))
-        count, labels = domains_of_other(int(i))
-        out["counts_reference"].append(first.n_domains)
-        out["counts_other"].append(int(count))
-        out["rand_error"].append(1.0 - rand_index(first.face_labels, labels))
-        out["matched_agreement"].append(match_labels(first.face_labels, labels, mesh.face_areas)[1])
-        neighbours = [j for j in (i - 1, i, i + 1) if 2 <= j <= other.k]
-        out["neighbour_rand_error"].append(
-            min(
-                1.0 - rand_index(first.face_labels, domains_of_other(int(j))[1]) for j in neighbours
+    rows = []
+    for i in (int(i) for i in indices):
+        first = nodal_domains(reference, i)
+        count, labels = domains_of_other(i)
+        neighbors = [j for j in (i - 1, i, i + 1) if 2 <= j <= other.k] or [i]
+        rows.append(
+            (
+                first.n_domains,
+                count,
+                1.0 - rand_index(first.face_labels, labels),
+                match_labels(first.face_labels, labels, weights=mesh.face_areas)[1],
+                min(1.0 - rand_index(first.face_labels, domains_of_other(j)[1]) for j in neighbors),
             )
         )
-    return {key: np.asarray(value) for key, value in out.items()}
+    columns = list(zip(*rows, strict=True))
+    return Comparison(
+        indices=_readonly(indices, np.int64),
+        counts_reference=_readonly(columns[0], np.int64),
+        counts_other=_readonly(columns[1], np.int64),
+        rand_error=_readonly(columns[2], float),
+        matched_agreement=_readonly(columns[3], float),
+        neighbor_rand_error=_readonly(columns[4], float),
+    )
 
 
 def noise_study(
@@ -283,8 +214,8 @@ def noise_study(
     sigma_fraction: float = NOISE_FRACTION,
     random_state=0,
     cache_dir=None,
-) -> dict:
-    """Figure 13: a mesh against its noisy version (`add_noise`), `compare_segmentations`.
+) -> Comparison:
+    """Figure 13: a mesh against its noisy version (`ng.add_noise`), `compare_segmentations`.
 
     Parameters
     ----------
@@ -294,19 +225,19 @@ def noise_study(
     n : int
         Eigenfunctions ``2..n`` are compared.
     sigma_fraction, random_state
-        As in `add_noise`.
+        As in `ng.add_noise`.
     cache_dir : str or os.PathLike, optional
         See `cached_eigenpairs`.
 
     Returns
     -------
-    dict
-        That of `compare_segmentations`, plus ``name`` and ``sigma`` (absolute).
+    Comparison
+        With ``name`` and ``sigma`` (absolute).
 
     Raises
     ------
     MeshError
-        As `add_noise`.
+        As `ng.add_noise`.
     """
     noisy = add_noise(mesh, sigma_fraction, random_state)
     result = compare_segmentations(
@@ -314,32 +245,33 @@ def noise_study(
         cached_eigenpairs(noisy, kind, n, cache_dir),
         range(2, n + 1),
     )
-    result.update(name=mesh.name, sigma=sigma_fraction * mesh.bounding_radius)
-    return result
+    return dataclasses.replace(
+        result, name=mesh.name, sigma=float(sigma_fraction * mesh.bounding_radius)
+    )
 
 
 def simplification_study(
     mesh: Mesh, n_vertices: int = 1500, kind: str = "fem_linear", n: int = 15, cache_dir=None
-) -> dict:
-    """Figure 14: a mesh against a simplified version (`simplify`), labels moved by closest point.
+) -> Comparison:
+    """Figure 14: a mesh against a simplified version (`ng.simplify`), labels moved across.
 
     Parameters
     ----------
     mesh : Mesh
     n_vertices : int
-        The simplified mesh's target size (`simplify`).
+        The simplified mesh's target size (`ng.simplify`).
     kind, n, cache_dir
         As in `noise_study`.
 
     Returns
     -------
-    dict
-        That of `compare_segmentations`, plus ``name`` and the two vertex counts.
+    Comparison
+        With ``name`` and the two vertex counts.
 
     Raises
     ------
     MeshError
-        As `simplify`.
+        As `ng.simplify`.
     """
     coarse = simplify(mesh, n_vertices)
     result = compare_segmentations(
@@ -348,8 +280,9 @@ def simplification_study(
         range(2, n + 1),
         transfer=True,
     )
-    result.update(name=mesh.name, n_vertices=(mesh.n_vertices, coarse.n_vertices))
-    return result
+    return dataclasses.replace(
+        result, name=mesh.name, n_vertices=(mesh.n_vertices, coarse.n_vertices)
+    )
 
 
 def pose_family(folder) -> list[Path]:
@@ -379,8 +312,11 @@ def pose_family(folder) -> list[Path]:
 
 def pose_study(
     folder, kind: str = "fem_linear", n: int = 15, cache_dir=None, max_poses: int | None = None
-) -> dict:
+) -> PoseComparison:
     """Figure 11: every pose of a family against the reference pose (shared connectivity).
+
+    A pose that cannot be loaded, solved or compared (e.g. faces that differ from the
+    reference's) is recorded in ``failures``; the others are compared.
 
     Parameters
     ----------
@@ -393,15 +329,13 @@ def pose_study(
 
     Returns
     -------
-    dict
-        ``names`` (the reference, then the poses), ``indices``, ``counts`` (n_poses + 1,
-        n_indices; the reference first), ``rand_error``, ``matched_agreement`` and
-        ``neighbour_rand_error`` (n_poses, n_indices; see `compare_segmentations`).
+    PoseComparison
 
     Raises
     ------
     MeshError
-        Poses whose faces differ from the reference's.
+        Fewer than two poses, or a reference pose that cannot be loaded (nothing to compare
+        against).
     """
     folder = Path(folder)
     if not folder.is_dir():
@@ -412,20 +346,37 @@ def pose_study(
     if len(paths) < 2:
         raise MeshError(f"pose_study: {folder} holds fewer than two poses")
     reference = cached_eigenpairs(load_mesh(paths[0]), kind, n, cache_dir)
-    rows = [
-        compare_segmentations(
-            reference, cached_eigenpairs(load_mesh(p), kind, n, cache_dir), range(2, n + 1)
+    names, rows, failures = [paths[0].name.split(".")[0]], [], []
+    for path in paths[1:]:
+        row = attempt(
+            lambda path=path: compare_segmentations(
+                reference, cached_eigenpairs(load_mesh(path), kind, n, cache_dir), range(2, n + 1)
+            ),
+            failures,
+            "poses",
+            f"{folder.name}/{path.name.split('.')[0]}",
+            path,
         )
-        for p in paths[1:]
-    ]
-    return {
-        "names": [p.name.split(".")[0] for p in paths],
-        "indices": rows[0]["indices"],
-        "counts": np.array([rows[0]["counts_reference"]] + [r["counts_other"] for r in rows]),
-        "rand_error": np.array([r["rand_error"] for r in rows]),
-        "matched_agreement": np.array([r["matched_agreement"] for r in rows]),
-        "neighbour_rand_error": np.array([r["neighbour_rand_error"] for r in rows]),
-    }
+        if row is not None:
+            names.append(path.name.split(".")[0])
+            rows.append(row)
+    indices = np.arange(2, n + 1)
+    p = indices.size
+
+    def stacked(key):
+        return _readonly(np.array([getattr(r, key) for r in rows], float).reshape(len(rows), p))
+
+    counts_reference = [nodal_domains(reference, int(i)).n_domains for i in indices]
+    counts = [counts_reference] + [list(r.counts_other) for r in rows]
+    return PoseComparison(
+        names=tuple(names),
+        indices=_readonly(indices),
+        counts=_readonly(np.array(counts, np.int64).reshape(len(rows) + 1, p)),
+        rand_error=stacked("rand_error"),
+        matched_agreement=stacked("matched_agreement"),
+        neighbor_rand_error=stacked("neighbor_rand_error"),
+        failures=tuple(failures),
+    )
 
 
 def plot_nodal_pairs(
@@ -443,7 +394,7 @@ def plot_nodal_pairs(
     Parameters
     ----------
     mesh, other : Mesh
-        E.g. a mesh and its noisy (`add_noise`) or simplified (`simplify`) version.
+        E.g. a mesh and its noisy (`ng.add_noise`) or simplified (`ng.simplify`) version.
     indices : iterable of int
         Eigenfunction indices, one column each; those above `n` are left out.
     path : str or os.PathLike
@@ -469,7 +420,8 @@ def plot_comparison(results: dict, path, title: str) -> Path:
     Parameters
     ----------
     results : dict
-        Label -> a dict from `noise_study`, `simplification_study` or `pose_study`.
+        Label -> a `Comparison` (`noise_study`, `simplification_study`) or a `PoseComparison`
+        (`pose_study`).
     path : str or Path
         The PNG file.
     title : str
@@ -478,39 +430,35 @@ def plot_comparison(results: dict, path, title: str) -> Path:
     -------
     Path
     """
-    from ..render import headless_pyplot
+    from matplotlib.figure import Figure
 
-    plt = headless_pyplot()
-    fig, (counts_ax, agree_ax) = plt.subplots(1, 2, figsize=(11, 4))
+    fig = Figure(figsize=(11, 4))
+    counts_ax, agree_ax = fig.subplots(1, 2)
     for label, result in results.items():
-        i = result["indices"]
-        if "counts" in result:
-            line = counts_ax.plot(i, result["counts"][0], "o-", label=f"{label}: reference")[0]
-            for row in result["counts"][1:]:
+        i = result.indices
+        if isinstance(result, PoseComparison):
+            line = counts_ax.plot(i, result.counts[0], "o-", label=f"{label}: reference")[0]
+            for row in result.counts[1:]:
                 counts_ax.plot(i, row, ".--", color=line.get_color(), alpha=0.5)
-            line = agree_ax.plot(i, result["rand_error"].mean(axis=0), "o-", label=f"{label}")[0]
+            if not result.rand_error.shape[0]:
+                continue  # every pose failed: nothing to compare
+            line = agree_ax.plot(i, result.rand_error.mean(axis=0), "o-", label=f"{label}")[0]
             agree_ax.plot(
                 i,
-                result["neighbour_rand_error"].mean(axis=0),
+                result.neighbor_rand_error.mean(axis=0),
                 ":",
                 color=line.get_color(),
                 label=f"{label}: best of i-1, i, i+1",
             )
         else:
-            line = counts_ax.plot(i, result["counts_reference"], "o-", label=f"{label}: original")[
-                0
-            ]
+            line = counts_ax.plot(i, result.counts_reference, "o-", label=f"{label}: original")[0]
             counts_ax.plot(
-                i,
-                result["counts_other"],
-                "s--",
-                color=line.get_color(),
-                label=f"{label}: perturbed",
+                i, result.counts_other, "s--", color=line.get_color(), label=f"{label}: perturbed"
             )
-            line = agree_ax.plot(i, result["rand_error"], "o-", label=label)[0]
+            line = agree_ax.plot(i, result.rand_error, "o-", label=label)[0]
             agree_ax.plot(
                 i,
-                result["neighbour_rand_error"],
+                result.neighbor_rand_error,
                 ":",
                 color=line.get_color(),
                 label=f"{label}: best of i-1, i, i+1",
