@@ -4,20 +4,24 @@ Every script in this folder describes one benchmark as a `Dataset` (where it com
 licence and citation, and a ``collect`` function that finds the models in an unpacked copy) and
 hands it to `cli`. This module does the rest, the same way for all of them:
 
-- **Download** (`download`): resumable over HTTP ``Range`` into ``<file>.part``; the part is
-  renamed to its final name only once complete (the byte count announced by the server is
-  reached, the archive reads to its end) and verified (sha256 published by the source, or the one
-  recorded in ``SHA256SUMS`` on the first download). Offline hosts, HTTP errors and URLs that now
-  answer with an HTML page (a moved file, a login wall) stop with a message saying what to do.
-- **Extraction** (`safe_extract`): zip and tar archives are checked member by member *before*
-  anything is written: absolute paths, ``..``, symbolic and hard links, device files and fifos
-  are refused. Extraction goes to a scratch folder renamed into place when finished, so an
-  interrupted extraction is never taken for a finished one.
+- **Download** (`download`): pooch fetches each file, checks it against the published sha256 or
+  the one recorded in ``SHA256SUMS`` on the first download, and moves it into place only when it
+  matches. Its downloader here (`ResumingDownloader`) keeps an interrupted transfer in
+  ``<file>.part`` and resumes it over HTTP ``Range``; a transfer is complete only when the byte
+  count announced by the server is reached and the archive reads to its end. Offline hosts, HTTP
+  errors and URLs that now answer with an HTML page (a moved file, a login wall) stop with a
+  message saying what to do.
+- **Extraction** (`safe_extract`): tar archives go through `tarfile`'s ``data`` filter (PEP 706)
+  and zip archives through a check of every member before anything is written; absolute paths,
+  ``..``, symbolic and hard links, device files and fifos refuse the archive. Extraction goes to
+  a scratch folder renamed into place when finished, so an interrupted or refused extraction
+  leaves nothing.
 - **Layout** (`build`): ``<root>/<name>/meshes/...``, ``labels.csv`` (``model_id,file,class_name``
   and any extra columns; ``file`` is relative to the CSV), ``segmentations/<id>/<id>_<k>.seg``
   where the source has them, ``SOURCE.txt`` (licence, citation, provenance) and ``MANIFEST``
   (size and sha256 of every file written). The folder is built beside the target and swapped in
-  whole; a re-run finds the manifest intact and does nothing.
+  whole; a failed run removes what it began, and a re-run finds the manifest intact and does
+  nothing.
 
 Mesh files keep the compression they come with (an ``.off.gz`` stays gzip-compressed: the
 project's loader reads ``.gz``); only formats the loader cannot read (TOSCA's ``.vert``/``.tri``)
@@ -29,27 +33,29 @@ from __future__ import annotations
 import argparse
 import csv
 import gzip
-import hashlib
-import http.client
 import os
+import platform
 import re
 import shutil
 import stat
 import sys
 import tarfile
 import textwrap
-import urllib.error
 import urllib.parse
-import urllib.request
 import zipfile
 import zlib
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from html.parser import HTMLParser
 from pathlib import Path
 
+import pooch
+import requests
 from tqdm import tqdm
 
-CHUNK = 1 << 20
+# urllib3 drops a partly read chunk when the connection breaks: with 64 KiB chunks a transfer
+# cut short keeps all it received but at most the last 64 KiB.
+CHUNK = 1 << 16
 USER_AGENT = "nodalgraph-datasets/0.1 (+https://github.com/; research data download)"
 ARCHIVE_SUFFIXES = (".zip", ".tar", ".tar.gz", ".tgz", ".tar.bz2", ".tbz2", ".tar.xz", ".txz")
 MANIFEST = "MANIFEST"
@@ -57,7 +63,7 @@ CHECKSUMS = "SHA256SUMS"
 
 
 class DatasetError(Exception):
-    """A failure the user can act on; `cli` prints the message and exits with status 1."""
+    """A failure the user can act on: `cli` prints it on one line and exits with status 2."""
 
 
 class DownloadError(DatasetError):
@@ -179,61 +185,25 @@ class Dataset:
 # Checksums
 
 
-def sha256_of(path: Path) -> str:
-    """Hex sha256 of a file, read in 1 MiB blocks.
-
-    Parameters
-    ----------
-    path : Path
-
-    Returns
-    -------
-    str
-        64 hex digits.
-    """
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(CHUNK), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def read_checksums(path: Path) -> dict[str, str]:
-    """``SHA256SUMS`` (``sha256sum`` format: ``<hex>  <name>``) as {name: hex}.
+    """{name: hex} of a ``SHA256SUMS`` file (``sha256sum`` format); {} when it is missing.
 
     Parameters
     ----------
     path : Path
-        The ``SHA256SUMS`` file; missing means no entries.
 
     Returns
     -------
     dict of str to str
     """
-    if not path.is_file():
-        return {}
-    sums = {}
-    for line in path.read_text().splitlines():
-        match = re.fullmatch(r"([0-9a-fA-F]{64}) [ *](.+)", line.strip())
-        if match:
-            sums[match.group(2)] = match.group(1).lower()
-    return sums
+    lines = path.read_text().splitlines() if path.is_file() else []
+    found = (re.fullmatch(r"([0-9a-fA-F]{64}) [ *](.+)", line.strip()) for line in lines)
+    return {match.group(2): match.group(1).lower() for match in found if match}
 
 
-def record_checksum(path: Path, name: str, digest: str) -> None:
-    """Add or replace the entry of ``name`` in ``SHA256SUMS``, sorted, written atomically.
-
-    Parameters
-    ----------
-    path : Path
-        The ``SHA256SUMS`` file (created if missing).
-    name : str
-        The file name the digest belongs to.
-    digest : str
-        Its hex sha256.
-    """
-    sums = read_checksums(path)
-    sums[name] = digest
+def _record_checksum(path: Path, name: str, digest: str) -> None:
+    """Add or replace the line of ``name`` in ``SHA256SUMS``, sorted, written atomically."""
+    sums = {**read_checksums(path), name: digest}
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text("".join(f"{sums[key]}  {key}\n" for key in sorted(sums)))
     os.replace(tmp, path)
@@ -243,22 +213,7 @@ def record_checksum(path: Path, name: str, digest: str) -> None:
 # Download
 
 
-def _urlopen(request: urllib.request.Request, timeout: float):
-    """The one place that opens URLs (tests may replace it)."""
-    return urllib.request.urlopen(request, timeout=timeout)
-
-
-def _content_range_total(value: str | None) -> tuple[int | None, int | None]:
-    """``bytes a-b/N`` or ``bytes */N`` -> (a, N); None where absent or ``*``."""
-    match = re.fullmatch(r"\s*bytes\s+(?:(\d+)-\d+|\*)/(\d+|\*)\s*", value or "")
-    if not match:
-        return None, None
-    start = int(match.group(1)) if match.group(1) is not None else None
-    total = int(match.group(2)) if match.group(2) != "*" else None
-    return start, total
-
-
-def _describe_unreachable(url: str, reason: object) -> str:
+def _unreachable(url: str, reason: object) -> str:
     host = urllib.parse.urlsplit(url).hostname or url
     return (
         f"cannot reach {host} for {url} ({reason}). You are offline, or the host is gone. "
@@ -266,110 +221,128 @@ def _describe_unreachable(url: str, reason: object) -> str:
     )
 
 
-def fetch(url: str, part: Path, *, timeout: float = 60.0, progress: bool = True) -> None:
-    """Download ``url`` into ``part``, resuming what ``part`` already holds.
+def _refuse_response(url: str, response: requests.Response, name: str) -> None:
+    """Raise `DownloadError` for an HTTP error or an HTML page where ``name`` was expected."""
+    code, reason = response.status_code, response.reason
+    if code in (404, 410):
+        raise DownloadError(
+            f"{url}: HTTP {code} ({reason}): the file is not at this address any more (the URL "
+            "has moved). Find the new address on the data set's home page and pass the "
+            "downloaded file with --from."
+        )
+    if code in (401, 403):
+        raise DownloadError(
+            f"{url}: HTTP {code} ({reason}): access denied; the source may now require a login. "
+            "Download it in a browser and pass it with --from."
+        )
+    if code >= 400:
+        raise DownloadError(f"{url}: HTTP {code} ({reason})")
+    if "text/html" in response.headers.get("Content-Type", "").lower():
+        moved = f" (redirected to {response.url})" if response.url != url else ""
+        raise DownloadError(
+            f"{url}: the server answered an HTML page instead of {name}{moved}: the file has "
+            "moved or sits behind a login. Download it in a browser and pass it with --from."
+        )
+
+
+class ResumingDownloader:
+    """A pooch downloader that keeps an interrupted transfer and resumes it with HTTP ``Range``.
+
+    pooch's `pooch.HTTPDownloader` sends no ``Range`` and pooch deletes its temporary file when
+    a transfer fails, so an archive of several hundred megabytes cut at 90 % would start again
+    from zero. This one writes ``<file>.part`` instead and asks for the missing bytes on the
+    next run, from the address that began the part only (recorded in ``<file>.part.url``); a
+    server that ignores ``Range`` or refuses it (416) restarts the part. pooch receives the file
+    once it is complete: the byte count announced is reached and an archive reads to its end
+    (`check_archive`: a cut transfer from a server that announces no length). pooch then checks
+    the hash and moves the file into place.
 
     Parameters
     ----------
-    url : str
-        Address of the file.
     part : Path
-        The ``.part`` file; appended to when the server honours ``Range`` (HTTP 206), restarted
-        when it answers the whole file (HTTP 200).
+        The ``<file>.part`` file.
+    password : bytes, optional
+        Of an encrypted zip, for the integrity check.
+    progress : bool
+        A tqdm progress bar.
     timeout : float
         Seconds without data before giving up.
-    progress : bool
-        Show a tqdm bar.
-
-    Raises
-    ------
-    DownloadError
-        Unreachable host, HTTP error, or an HTML page where a data file was expected.
-    IncompleteDownloadError
-        The transfer stopped before the announced size; ``part`` keeps what arrived.
     """
-    offset = part.stat().st_size if part.exists() else 0
-    headers = {"User-Agent": USER_AGENT, "Accept-Encoding": "identity"}
-    if offset:
-        headers["Range"] = f"bytes={offset}-"
-    try:
-        response = _urlopen(urllib.request.Request(url, headers=headers), timeout)
-    except urllib.error.HTTPError as exc:
-        if exc.code == 416 and offset:
-            _, total = _content_range_total(exc.headers.get("Content-Range"))
-            if total == offset:
-                return  # the part already holds every byte
-            part.unlink()
-            fetch(url, part, timeout=timeout, progress=progress)
-            return
-        if exc.code in (404, 410):
-            raise DownloadError(
-                f"{url}: HTTP {exc.code} ({exc.reason}): the file is not at this address any more "
-                "(the URL has moved). Find the new address on the data set's home page and pass "
-                "the downloaded file with --from."
-            ) from None
-        if exc.code in (401, 403):
-            raise DownloadError(
-                f"{url}: HTTP {exc.code} ({exc.reason}): access denied; the source may now "
-                "require a login. Download it in a browser and pass it with --from."
-            ) from None
-        raise DownloadError(f"{url}: HTTP {exc.code} ({exc.reason})") from None
-    except urllib.error.URLError as exc:
-        raise DownloadError(_describe_unreachable(url, exc.reason)) from None
-    except (TimeoutError, ConnectionError, http.client.HTTPException) as exc:
-        raise DownloadError(_describe_unreachable(url, exc)) from None
 
-    with response:
-        content_type = response.headers.get("Content-Type", "")
-        if "text/html" in content_type.lower():
-            final = response.geturl()
-            moved = f" (redirected to {final})" if final != url else ""
-            raise DownloadError(
-                f"{url}: the server answered an HTML page instead of {part.name[:-5]}{moved}: "
-                "the file has moved or sits behind a login. Download it in a browser and pass "
-                "it with --from."
-            )
-        status = getattr(response, "status", None) or response.getcode()
-        length = response.headers.get("Content-Length")
-        if offset and status == 206:
-            start, total = _content_range_total(response.headers.get("Content-Range"))
-            if start != offset:
-                raise DownloadError(
-                    f"{url}: asked to resume at byte {offset}, the server sent bytes from {start}; "
-                    f"delete {part} to download from scratch"
-                )
-            mode = "ab"
-        else:
-            offset, mode = 0, "wb"
-            total = int(length) if length is not None else None
+    def __init__(self, part: Path, *, password=None, progress=True, timeout=60.0):
+        self.part, self.password, self.progress, self.timeout = part, password, progress, timeout
+        self.name = part.name.removesuffix(".part")
+        self.origin = part.with_name(part.name + ".url")
+
+    def __call__(self, url: str, output_file: str, pooch_instance: object = None) -> None:
+        """Bring ``url`` complete into ``output_file`` (pooch's temporary file).
+
+        Raises
+        ------
+        DownloadError
+            Unreachable host, HTTP error, or an HTML page where a data file was expected.
+        IncompleteDownloadError
+            The transfer stopped early or the archive is cut; ``<file>.part`` is kept.
+        """
+        if self.part.exists() and (not self.origin.is_file() or self.origin.read_text() != url):
+            self.part.unlink()  # begun from another address: maybe the bytes of another file
+        offset = self.part.stat().st_size if self.part.exists() else 0
+        # identity: Range counts the bytes of the file, not those of a compressed stream
+        headers = {"User-Agent": USER_AGENT, "Accept-Encoding": "identity"}
+        if offset:
+            headers["Range"] = f"bytes={offset}-"
         try:
-            with (
-                open(part, mode) as out,
-                tqdm(
-                    total=total,
-                    initial=offset,
-                    unit="B",
-                    unit_scale=True,
-                    unit_divisor=1024,
-                    desc=part.name[:-5],
-                    disable=not progress,
-                    leave=False,
-                ) as bar,
-            ):
-                while block := response.read(CHUNK):
-                    out.write(block)
-                    bar.update(len(block))
-        except (http.client.IncompleteRead, ConnectionError, TimeoutError, OSError) as exc:
+            response = requests.get(url, headers=headers, stream=True, timeout=self.timeout)
+        except requests.RequestException as exc:
+            raise DownloadError(_unreachable(url, exc)) from None
+        with response:
+            if offset and response.status_code == 416:  # the part is not a prefix of the file
+                self.part.unlink()
+                return self(url, output_file)
+            _refuse_response(url, response, self.name)
+            resumed = response.status_code == 206
+            start = re.match(r"\s*bytes\s+(\d+)-", response.headers.get("Content-Range", ""))
+            if resumed and not (start and int(start.group(1)) == offset):
+                raise DownloadError(f"{url}: the server resumed at another byte than {offset}")
+            length = response.headers.get("Content-Length", "")
+            total = int(length) + (offset if resumed else 0) if length.isdigit() else None
+            self.origin.write_text(url)
+            try:
+                with (
+                    open(self.part, "ab" if resumed else "wb") as out,
+                    tqdm(
+                        total=total,
+                        initial=offset if resumed else 0,
+                        unit="B",
+                        unit_scale=True,
+                        desc=self.name,
+                        disable=not self.progress,
+                        leave=False,
+                    ) as bar,
+                ):
+                    for block in response.iter_content(CHUNK):
+                        bar.update(out.write(block))
+            except (requests.RequestException, OSError) as exc:
+                raise IncompleteDownloadError(
+                    f"{url}: the transfer stopped at {self.part.stat().st_size} bytes ({exc}); "
+                    f"kept {self.part.name}: run the script again to resume"
+                ) from None
+        size = self.part.stat().st_size
+        if total is not None and size != total:
             raise IncompleteDownloadError(
-                f"{url}: the transfer stopped at {part.stat().st_size} bytes ({exc}); "
-                f"kept {part.name}: run the script again to resume"
-            ) from None
-    size = part.stat().st_size
-    if total is not None and size != total:
-        raise IncompleteDownloadError(
-            f"{url}: incomplete download, {size} of {total} bytes; "
-            f"kept {part.name}: run the script again to resume"
-        )
+                f"{url}: incomplete download, {size} of {total} bytes; kept {self.part.name}: "
+                "run the script again to resume"
+            )
+        if _is_archive_name(self.name):
+            try:
+                _check_archive(self.part, self.password, name=self.name)
+            except DatasetError as exc:
+                raise IncompleteDownloadError(
+                    f"{exc}; kept {self.part.name}: run again to resume, or delete it to start "
+                    "afresh"
+                ) from None
+        os.replace(self.part, output_file)
+        self.origin.unlink()
 
 
 def fetch_links(url: str, *, timeout: float = 60.0) -> list[str]:
@@ -391,62 +364,40 @@ def fetch_links(url: str, *, timeout: float = 60.0) -> list[str]:
     DownloadError
         Unreachable host or HTTP error.
     """
-    from html.parser import HTMLParser
+    try:
+        response = requests.get(url, headers={"User-Agent": USER_AGENT}, timeout=timeout)
+    except requests.RequestException as exc:
+        raise DownloadError(_unreachable(url, exc)) from None
+    if response.status_code >= 400:
+        raise DownloadError(
+            f"{url}: HTTP {response.status_code} ({response.reason}); has the page moved?"
+        )
+    found: list[str] = []
 
-    class _Links(HTMLParser):
-        def __init__(self):
-            super().__init__()
-            self.found: list[str] = []
-
+    class Links(HTMLParser):
         def handle_starttag(self, tag, attrs):
             href = dict(attrs).get("href")
             if tag == "a" and href:
-                self.found.append(urllib.parse.urljoin(final, href))
+                found.append(urllib.parse.urljoin(response.url, href))
 
-    request = urllib.request.Request(url, headers={"User-Agent": USER_AGENT})
-    try:
-        with _urlopen(request, timeout) as response:
-            final = response.geturl()
-            charset = response.headers.get_content_charset() or "latin-1"
-            page = response.read().decode(charset, errors="replace")
-    except urllib.error.HTTPError as exc:
-        raise DownloadError(f"{url}: HTTP {exc.code} ({exc.reason}); has the page moved?") from None
-    except urllib.error.URLError as exc:
-        raise DownloadError(_describe_unreachable(url, exc.reason)) from None
-    except (TimeoutError, ConnectionError, http.client.HTTPException) as exc:
-        raise DownloadError(_describe_unreachable(url, exc)) from None
-    parser = _Links()
-    parser.feed(page)
-    return list(dict.fromkeys(parser.found))
+    Links().feed(response.content.decode(response.encoding or "latin-1", errors="replace"))
+    return list(dict.fromkeys(found))
 
 
-def check_archive(path: Path, password: bytes | None = None, name: str | None = None) -> None:
+def _check_archive(path: Path, password: bytes | None = None, name: str | None = None) -> None:
     """Read an archive to its end (zip CRCs, tar and gzip framing); raise if it is cut or corrupt.
 
-    Parameters
-    ----------
-    path : Path
-        A zip or tar archive (tar maybe gzip, bzip2 or xz compressed).
-    password : bytes, optional
-        Of an encrypted zip.
-    name : str, optional
-        The name that tells the format, when `path` (a ``.part`` file) has another.
-
-    Raises
-    ------
-    DatasetError
-        The archive is truncated or corrupt.
+    ``name`` tells the format when ``path`` (a ``.part`` file) has another name.
     """
     name = name or path.name
     try:
-        if _is_zip(name):
+        if name.lower().endswith(".zip"):
             with zipfile.ZipFile(path) as archive:
-                if password:
-                    archive.setpassword(password)
+                archive.setpassword(password)
                 bad = archive.testzip()
             if bad is not None:
                 raise DatasetError(f"{name}: member {bad!r} fails its CRC check (corrupt archive)")
-        elif _is_tar(name):
+        else:
             with tarfile.open(path) as archive:
                 for member in archive:
                     if member.isreg():
@@ -462,10 +413,11 @@ def check_archive(path: Path, password: bytes | None = None, name: str | None = 
 def download(source: Source, directory: Path, *, progress: bool = True) -> Path:
     """Bring ``source`` into ``directory``, complete and verified; return its path.
 
-    A file already there is verified (against the published sha256 or the recorded one) and
-    reused. Otherwise each URL is tried in turn; a partial transfer is resumed from the
-    ``.part`` file on the next run (only from the URL that began it), and the part is renamed to
-    its final name only after the size, the archive's integrity and the checksum pass.
+    pooch decides what to do from the file on disk and the expected sha256 (the published one,
+    else the one recorded in ``SHA256SUMS`` by the first download): a file that matches is used
+    without a request, a missing or differing one is downloaded and checked before it replaces
+    anything. Each URL is tried in turn; an interrupted transfer is resumed on the next run
+    (`ResumingDownloader`).
 
     Parameters
     ----------
@@ -485,167 +437,122 @@ def download(source: Source, directory: Path, *, progress: bool = True) -> Path:
     ------
     DownloadError
         No URL worked (every failure is listed).
+    IncompleteDownloadError
+        The transfer stopped early (the part is kept for the next run).
     ChecksumError
-        The file differs from the published or recorded checksum (the bad part is removed).
+        The download differs from the published or recorded checksum (it is discarded).
     """
     directory.mkdir(parents=True, exist_ok=True)
-    dest = directory / source.filename
-    sums_path = directory / CHECKSUMS
-    expected = (source.sha256 or read_checksums(sums_path).get(source.filename) or "").lower()
-    if dest.exists():
-        digest = sha256_of(dest)
-        if expected and digest != expected:
-            raise ChecksumError(
-                f"{dest}: sha256 {digest} differs from the expected {expected} "
-                f"({'published' if source.sha256 else 'recorded in ' + str(sums_path)}). "
-                "Delete the file to download it again; if the source changed on purpose, also "
-                f"delete its line in {sums_path}."
-            )
-        if not expected:
-            record_checksum(sums_path, source.filename, digest)
-        return dest
-
-    part = directory / (source.filename + ".part")
-    origin = directory / (source.filename + ".part.url")
+    sums = directory / CHECKSUMS
+    expected = (source.sha256 or read_checksums(sums).get(source.filename) or "").lower()
+    downloader = ResumingDownloader(
+        directory / f"{source.filename}.part", password=source.password, progress=progress
+    )
     failures = []
     for url in source.urls:
-        if part.exists() and (not origin.exists() or origin.read_text() != url):
-            part.unlink()  # a part begun from another address cannot be resumed from this one
-        origin.write_text(url)
         try:
-            fetch(url, part, progress=progress)
+            path = pooch.retrieve(
+                url,
+                known_hash=f"sha256:{expected}" if expected else None,
+                fname=source.filename,
+                path=directory,
+                downloader=downloader,
+            )
         except IncompleteDownloadError:
             raise
         except DownloadError as exc:
             failures.append(str(exc))
-            if not part.exists():
-                origin.unlink(missing_ok=True)
             continue
+        except ValueError as exc:  # pooch's hash check; it has deleted the download
+            advice = (
+                "the published one: the source has changed or the transfer was corrupted; "
+                "run again, and if it fails again report it"
+                if source.sha256
+                else f"the one recorded in {sums} by the first download: if the source changed "
+                "on purpose, delete its line there to accept the new file"
+            )
+            raise ChecksumError(
+                f"{source.filename}: {exc} The expected sha256 is {advice}."
+            ) from None
         break
     else:
-        raise DownloadError(
-            f"{source.filename}: no address worked:\n  - " + "\n  - ".join(failures)
-        )
-
-    if _is_zip(source.filename) or _is_tar(source.filename):
-        try:
-            check_archive(part, source.password, name=source.filename)
-        except DatasetError as exc:
-            raise IncompleteDownloadError(
-                f"{exc}; kept {part.name}: run again to resume, or delete it to start afresh"
-            ) from None
-    digest = sha256_of(part)
-    if expected and digest != expected:
-        part.unlink()
-        origin.unlink(missing_ok=True)
-        raise ChecksumError(
-            f"{source.filename}: downloaded file has sha256 {digest}, expected {expected}; "
-            "the download was discarded. Run again; if it happens again the source has changed "
-            f"(delete its line in {sums_path} to accept the new file)."
-        )
-    os.replace(part, dest)
-    origin.unlink(missing_ok=True)
+        raise DownloadError(f"{source.filename}: no address worked: " + " | ".join(failures))
     if not expected:
-        record_checksum(sums_path, source.filename, digest)
-        print(f"recorded sha256 {digest} of {source.filename} in {sums_path}")
-    return dest
+        digest = pooch.file_hash(path)
+        _record_checksum(sums, source.filename, digest)
+        print(f"recorded sha256 {digest} of {source.filename} in {sums}")
+    return Path(path)
 
 
 # --------------------------------------------------------------------------------------------
 # Safe extraction
 
 
-def _is_zip(name: str) -> bool:
-    return name.lower().endswith(".zip")
+def _is_archive_name(name: str) -> bool:
+    return name.lower().endswith(ARCHIVE_SUFFIXES)
 
 
-def _is_tar(name: str) -> bool:
-    return name.lower().endswith(ARCHIVE_SUFFIXES[1:])
+def _is_archive(path: Path) -> bool:
+    return path.is_file() and _is_archive_name(path.name)
 
 
-def is_archive(path: Path) -> bool:
-    """Whether the file name is that of a zip or tar archive this module extracts.
-
-    Parameters
-    ----------
-    path : Path
-
-    Returns
-    -------
-    bool
-    """
-    return path.is_file() and (_is_zip(path.name) or _is_tar(path.name))
-
-
-def _member_destination(name: str, target: Path, archive: Path) -> Path:
-    """Where a member lands under ``target``; refuse names that would escape it."""
-    if "\x00" in name:
-        raise UnsafeArchiveError(f"{archive}: member {name!r} has a NUL byte in its name")
+def _unsafe_name(name: str) -> str | None:
+    """Why a member of this name could land outside the target, or None."""
     posix = name.replace("\\", "/")
-    if posix.startswith("/") or re.match(r"^[A-Za-z]:", posix):
-        raise UnsafeArchiveError(
-            f"{archive}: member {name!r} has an absolute path; refusing to extract the archive"
-        )
-    parts = [part for part in posix.split("/") if part not in ("", ".")]
-    if ".." in parts:
-        raise UnsafeArchiveError(
-            f"{archive}: member {name!r} climbs out of the target with '..'; "
-            "refusing to extract the archive"
-        )
-    destination = target.joinpath(*parts) if parts else target
-    if not destination.resolve().is_relative_to(target.resolve()):
-        raise UnsafeArchiveError(f"{archive}: member {name!r} would land outside {target}")
-    return destination
+    if posix.startswith("/") or re.match(r"[A-Za-z]:", posix):
+        return "has an absolute path"
+    if ".." in posix.split("/"):
+        return "climbs out of the target with '..'"
+    return None
 
 
-def _zip_plan(archive: Path, target: Path) -> list[tuple[zipfile.ZipInfo, Path]]:
-    plan = []
-    with zipfile.ZipFile(archive) as handle:
-        for info in handle.infolist():
-            destination = _member_destination(info.filename, target, archive)
-            mode = info.external_attr >> 16
-            if stat.S_ISLNK(mode):
-                raise UnsafeArchiveError(
-                    f"{archive}: member {info.filename!r} is a symbolic link; "
-                    "refusing to extract the archive"
-                )
-            kind = stat.S_IFMT(mode)  # 0 when the archiver stored permissions only
-            if kind and kind not in (stat.S_IFREG, stat.S_IFDIR):
-                raise UnsafeArchiveError(
-                    f"{archive}: member {info.filename!r} is a device file or fifo "
-                    f"(mode {oct(mode)}); refusing to extract the archive"
-                )
-            plan.append((info, destination))
-    return plan
+def _refuse(archive: Path, member: str, problem: str) -> UnsafeArchiveError:
+    return UnsafeArchiveError(
+        f"{archive}: member {member!r} {problem}; refusing to extract the archive"
+    )
 
 
-def _tar_plan(archive: Path, target: Path) -> list[tuple[tarfile.TarInfo, Path]]:
-    plan = []
-    with tarfile.open(archive) as handle:
-        for member in handle.getmembers():
-            destination = _member_destination(member.name, target, archive)
-            if member.issym() or member.islnk():
-                kind = "symbolic" if member.issym() else "hard"
-                raise UnsafeArchiveError(
-                    f"{archive}: member {member.name!r} is a {kind} link to "
-                    f"{member.linkname!r}; refusing to extract the archive"
-                )
-            if not (member.isreg() or member.isdir()):
-                raise UnsafeArchiveError(
-                    f"{archive}: member {member.name!r} is a device file or fifo; "
-                    "refusing to extract the archive"
-                )
-            plan.append((member, destination))
-    return plan
+def _check_zip(handle: zipfile.ZipFile, archive: Path) -> None:
+    """Refuse the zip if a member is absolute, climbs with ``..``, or is a link or device."""
+    for info in handle.infolist():
+        mode = info.external_attr >> 16
+        kind = stat.S_IFMT(mode)  # 0 when the archiver stored no Unix file type
+        problem = _unsafe_name(info.filename)
+        if problem is None and kind == stat.S_IFLNK:
+            problem = "is a symbolic link"
+        elif problem is None and kind not in (0, stat.S_IFREG, stat.S_IFDIR):
+            problem = f"is a device file or fifo (mode {oct(mode)})"
+        if problem:
+            raise _refuse(archive, info.filename, problem)
+
+
+def _tar_filter(archive: Path) -> Callable[[tarfile.TarInfo, str], tarfile.TarInfo]:
+    """PEP 706's ``data`` filter, refusing also absolute names and links of any kind.
+
+    The ``data`` filter alone would strip a leading ``/`` and accept links that stay inside
+    the target; none of the data sets ships either, so such an archive is not the one expected.
+    """
+
+    def check(member: tarfile.TarInfo, destination: str) -> tarfile.TarInfo:
+        problem = _unsafe_name(member.name)
+        if problem is None and (member.issym() or member.islnk()):
+            kind = "symbolic" if member.issym() else "hard"
+            problem = f"is a {kind} link to {member.linkname!r}"
+        if problem:
+            raise _refuse(archive, member.name, problem)
+        return tarfile.data_filter(member, destination)
+
+    return check
 
 
 def safe_extract(archive: Path, target: Path, password: bytes | None = None) -> Path:
-    """Extract a zip or tar archive into ``target``, refusing any unsafe member first.
+    """Extract a zip or tar archive into ``target``, refusing unsafe members.
 
-    Every member is checked before anything is written: an absolute path, a ``..`` component, a
-    symbolic or hard link, a device file or fifo refuses the whole archive. The members are
-    written into ``<target>.partial`` which is renamed to ``target`` at the end, so ``target``
-    exists only when the extraction finished.
+    An absolute path, a ``..`` component, a symbolic or hard link, a device file or fifo
+    refuses the whole archive (zip: checked before anything is written; tar: `tarfile`'s
+    ``data`` filter of PEP 706, member by member). The members are written into
+    ``<target>.partial``, renamed to ``target`` at the end and removed on any failure, so
+    ``target`` exists only when the extraction finished.
 
     Parameters
     ----------
@@ -664,61 +571,57 @@ def safe_extract(archive: Path, target: Path, password: bytes | None = None) -> 
     Raises
     ------
     UnsafeArchiveError
-        A member is unsafe (nothing has been written).
+        A member is unsafe (nothing is left behind).
     DatasetError
-        Not an archive, corrupt, or ``target`` exists already.
+        Not an archive, corrupt, ``target`` exists already, or a tar archive on a Python
+        without extraction filters.
     """
     if target.exists():
         raise DatasetError(f"{target}: already exists; extract into a new folder")
-    try:
-        if _is_zip(archive.name):
-            plan = _zip_plan(archive, target)
-        elif _is_tar(archive.name):
-            plan = _tar_plan(archive, target)
-        else:
-            raise DatasetError(f"{archive}: not a zip or tar archive (by its name)")
-    except (zipfile.BadZipFile, tarfile.TarError, EOFError, OSError) as exc:
-        raise DatasetError(f"{archive}: cannot read the archive ({exc})") from None
-
+    if not _is_archive_name(archive.name):
+        raise DatasetError(f"{archive}: not a zip or tar archive (by its name)")
+    if not archive.name.lower().endswith(".zip") and not hasattr(tarfile, "data_filter"):
+        raise DatasetError(
+            f"{archive}: extracting a tar archive safely needs tarfile's extraction filters "
+            f"(PEP 706: Python 3.10.12, 3.11.4, 3.12 or later); this is Python "
+            f"{platform.python_version()}. Upgrade Python, or unpack the archive yourself and "
+            "pass the folder with --from."
+        )
     scratch = target.with_name(target.name + ".partial")
     if scratch.exists():
         shutil.rmtree(scratch)
-
-    def where(destination: Path) -> Path:
-        return scratch / destination.relative_to(target)
-
+    scratch.mkdir(parents=True)
     try:
-        if _is_zip(archive.name):
+        _extract_into(archive, scratch, password)
+    except BaseException:
+        shutil.rmtree(scratch, ignore_errors=True)
+        raise
+    os.replace(scratch, target)
+    return target
+
+
+def _extract_into(archive: Path, folder: Path, password: bytes | None) -> None:
+    """Extract into ``folder``, with the errors of zipfile and tarfile told as ours."""
+    try:
+        if archive.name.lower().endswith(".zip"):
             with zipfile.ZipFile(archive) as handle:
-                for info, destination in plan:
-                    out = where(destination)
-                    if info.is_dir():
-                        out.mkdir(parents=True, exist_ok=True)
-                        continue
-                    out.parent.mkdir(parents=True, exist_ok=True)
-                    with handle.open(info, pwd=password) as src, open(out, "wb") as dst:
-                        shutil.copyfileobj(src, dst, CHUNK)
+                _check_zip(handle, archive)
+                handle.extractall(folder, pwd=password)
         else:
             with tarfile.open(archive) as handle:
-                for member, destination in plan:
-                    out = where(destination)
-                    if member.isdir():
-                        out.mkdir(parents=True, exist_ok=True)
-                        continue
-                    out.parent.mkdir(parents=True, exist_ok=True)
-                    with handle.extractfile(member) as src, open(out, "wb") as dst:
-                        shutil.copyfileobj(src, dst, CHUNK)
-    except RuntimeError as exc:
-        shutil.rmtree(scratch, ignore_errors=True)
+                handle.extractall(folder, filter=_tar_filter(archive))
+    except tarfile.SpecialFileError as exc:
+        raise _refuse(archive, exc.tarinfo.name, "is a device file or fifo") from None
+    except tarfile.FilterError as exc:
+        raise UnsafeArchiveError(f"{archive}: {exc}; refusing to extract the archive") from None
+    except RuntimeError as exc:  # zipfile: encrypted member, no or wrong password
         raise DatasetError(
             f"{archive}: encrypted member needs the right password ({exc})"
         ) from None
     except (zipfile.BadZipFile, tarfile.TarError, EOFError, OSError, zlib.error) as exc:
-        shutil.rmtree(scratch, ignore_errors=True)
-        raise DatasetError(f"{archive}: truncated or corrupt archive ({exc})") from None
-    scratch.mkdir(parents=True, exist_ok=True)
-    os.replace(scratch, target)
-    return target
+        raise DatasetError(
+            f"{archive}: cannot extract: truncated or corrupt, or the disk refused ({exc})"
+        ) from None
 
 
 def _archive_stem(path: Path) -> str:
@@ -749,15 +652,10 @@ def unpack(archive: Path, target: Path, password: bytes | None = None, depth: in
     -------
     Path
         `target`.
-
-    Raises
-    ------
-    UnsafeArchiveError, DatasetError
-        As `safe_extract`, for the archive or a nested one.
     """
     safe_extract(archive, target, password)
     if depth > 0:
-        for inner in sorted(p for p in target.rglob("*") if is_archive(p)):
+        for inner in sorted(p for p in target.rglob("*") if _is_archive(p)):
             unpack(inner, inner.with_name(inner.name + ".d"), password, depth - 1)
     return target
 
@@ -789,22 +687,9 @@ def find_files(roots: Iterable[Path], pattern: str) -> list[Path]:
     return sorted(found)
 
 
-def open_maybe_gzip(path: Path, mode: str = "rt"):
-    """Open a file, decompressing it when its name ends in ``.gz``.
-
-    Parameters
-    ----------
-    path : Path
-    mode : str
-        As `open` (``"rt"``, ``"rb"``).
-
-    Returns
-    -------
-    file object
-    """
-    if path.name.lower().endswith(".gz"):
-        return gzip.open(path, mode)
-    return open(path, mode)
+def _open(path: Path, mode: str):
+    """Open a file, decompressing it when its name ends in ``.gz``."""
+    return gzip.open(path, mode) if path.name.lower().endswith(".gz") else open(path, mode)
 
 
 def off_face_count(path: Path) -> int:
@@ -825,7 +710,7 @@ def off_face_count(path: Path) -> int:
         The header is not that of an OFF file.
     """
     tokens: list[str] = []
-    with open_maybe_gzip(path, "rt") as handle:
+    with _open(path, "rt") as handle:
         for line in handle:
             line = line.split("#", 1)[0].strip()
             if line:
@@ -851,7 +736,7 @@ def count_tokens(path: Path) -> int:
     -------
     int
     """
-    with open_maybe_gzip(path, "rb") as handle:
+    with _open(path, "rb") as handle:
         return len(handle.read().split())
 
 
@@ -882,16 +767,6 @@ def read_labels(path: Path) -> list[dict[str, str]]:
         return list(reader)
 
 
-def copy_file(source: Path, destination: Path) -> None:
-    """Default `Model.writer`: the bytes unchanged.
-
-    Parameters
-    ----------
-    source, destination : Path
-    """
-    shutil.copyfile(source, destination)
-
-
 # --------------------------------------------------------------------------------------------
 # The layout
 
@@ -917,10 +792,61 @@ def _source_text(dataset: Dataset, origin: str, n_models: int, n_classes: int) -
     )
 
 
+def _check_models(dataset: Dataset, models: list[Model], origin: str) -> None:
+    if not models:
+        raise DatasetError(
+            f"{dataset.name}: no models found in {origin}; is it a copy of {dataset.title}?"
+        )
+    ids = [model.model_id for model in models]
+    duplicates = sorted({i for i in ids if ids.count(i) > 1})
+    if duplicates:
+        raise DatasetError(f"{dataset.name}: duplicate model ids {duplicates[:5]} in {origin}")
+    extra = [name for name, _ in models[0].columns]
+    for model in models:
+        if [name for name, _ in model.columns] != extra:
+            raise DatasetError(f"{dataset.name}: model {model.model_id} has other columns")
+
+
+def _write_stage(
+    dataset: Dataset, models: list[Model], stage: Path, origin: str, progress: bool
+) -> None:
+    (stage / "meshes").mkdir(parents=True)
+    rows = []
+    bar = tqdm(models, desc=f"{dataset.name}: writing", unit="model", disable=not progress)
+    for model in bar:
+        mesh_out = stage / "meshes" / model.mesh_name
+        mesh_out.parent.mkdir(parents=True, exist_ok=True)
+        (model.writer or shutil.copyfile)(model.mesh, mesh_out)
+        for seg_source, seg_name in model.segmentations:
+            seg_out = stage / "segmentations" / model.model_id / seg_name
+            seg_out.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(seg_source, seg_out)
+        rows.append(
+            [model.model_id, f"meshes/{model.mesh_name}", model.class_name]
+            + [value for _, value in model.columns]
+        )
+    with open(stage / "labels.csv", "w", newline="") as handle:
+        writer = csv.writer(handle, lineterminator="\n")
+        writer.writerow(
+            ["model_id", "file", "class_name", *(name for name, _ in models[0].columns)]
+        )
+        writer.writerows(rows)
+    n_classes = len({model.class_name for model in models})
+    (stage / "SOURCE.txt").write_text(_source_text(dataset, origin, len(models), n_classes))
+    lines = []
+    for path in sorted(p for p in stage.rglob("*") if p.is_file()):
+        relative = path.relative_to(stage).as_posix()
+        lines.append(f"{pooch.file_hash(str(path))} {path.stat().st_size} {relative}")
+    (stage / MANIFEST).write_text("\n".join(lines) + "\n")
+
+
 def write_layout(
     dataset: Dataset, models: list[Model], root: Path, origin: str, progress: bool = True
 ) -> Path:
     """Write ``<root>/<name>/`` from the models and swap it into place; return the folder.
+
+    The folder is written as ``<root>/.<name>.partial`` (removed if anything fails) and renamed
+    into place whole, so ``<root>/<name>`` is never half-written.
 
     Parameters
     ----------
@@ -941,55 +867,20 @@ def write_layout(
     Raises
     ------
     DatasetError
-        No models, duplicate ids, or inconsistent extra columns.
+        No models, duplicate ids, inconsistent extra columns, or a file a writer refuses.
     """
-    if not models:
-        raise DatasetError(
-            f"{dataset.name}: no models found in {origin}; is it a copy of {dataset.title}?"
-        )
-    ids = [model.model_id for model in models]
-    duplicates = sorted({i for i in ids if ids.count(i) > 1})
-    if duplicates:
-        raise DatasetError(f"{dataset.name}: duplicate model ids {duplicates[:5]} in {origin}")
-    extra = [name for name, _ in models[0].columns]
-    for model in models:
-        if [name for name, _ in model.columns] != extra:
-            raise DatasetError(f"{dataset.name}: model {model.model_id} has other columns")
-
+    _check_models(dataset, models, origin)
     final = root / dataset.name
     stage = root / f".{dataset.name}.partial"
-    if stage.exists():
-        shutil.rmtree(stage)
-    (stage / "meshes").mkdir(parents=True)
-    rows = []
-    bar = tqdm(models, desc=f"{dataset.name}: writing", unit="model", disable=not progress)
-    for model in bar:
-        mesh_out = stage / "meshes" / model.mesh_name
-        mesh_out.parent.mkdir(parents=True, exist_ok=True)
-        (model.writer or copy_file)(model.mesh, mesh_out)
-        for seg_source, seg_name in model.segmentations:
-            seg_out = stage / "segmentations" / model.model_id / seg_name
-            seg_out.parent.mkdir(parents=True, exist_ok=True)
-            copy_file(seg_source, seg_out)
-        rows.append(
-            [model.model_id, f"meshes/{model.mesh_name}", model.class_name]
-            + [value for _, value in model.columns]
-        )
-    with open(stage / "labels.csv", "w", newline="") as handle:
-        writer = csv.writer(handle, lineterminator="\n")
-        writer.writerow(["model_id", "file", "class_name", *extra])
-        writer.writerows(rows)
-    n_classes = len({model.class_name for model in models})
-    (stage / "SOURCE.txt").write_text(_source_text(dataset, origin, len(models), n_classes))
-    lines = []
-    for path in sorted(p for p in stage.rglob("*") if p.is_file()):
-        relative = path.relative_to(stage).as_posix()
-        lines.append(f"{sha256_of(path)} {path.stat().st_size} {relative}")
-    (stage / MANIFEST).write_text("\n".join(lines) + "\n")
-
     old = root / f".{dataset.name}.old"
-    if old.exists():
-        shutil.rmtree(old)
+    for leftover in (stage, old):
+        if leftover.exists():
+            shutil.rmtree(leftover)
+    try:
+        _write_stage(dataset, models, stage, origin, progress)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
     if final.exists():
         os.replace(final, old)
     os.replace(stage, final)
@@ -1000,19 +891,35 @@ def write_layout(
 
 def _inputs_from(path: Path, scratch: Path, password: bytes | None) -> list[Path]:
     """Folders to search for ``--from PATH``: the folder itself and its archives, unpacked."""
-    if not path.exists():
-        raise DatasetError(f"--from {path}: no such file or folder")
     if path.is_file():
-        if not is_archive(path):
-            raise DatasetError(
-                f"--from {path}: a file that is not a zip or tar archive; pass the archive "
-                "as downloaded or the folder that holds the unpacked copy"
-            )
         return [unpack(path, scratch / _archive_stem(path), password)]
     roots = [path]
-    for archive in sorted(p for p in path.iterdir() if is_archive(p)):
+    for archive in sorted(p for p in path.iterdir() if _is_archive(p)):
         roots.append(unpack(archive, scratch / _archive_stem(archive), password))
     return roots
+
+
+def _check_arguments(dataset: Dataset, root: Path, from_path: Path | None) -> None:
+    """Refuse a bad ``--root`` or ``--from`` before anything is written."""
+    existing = next(folder for folder in (root, *root.parents) if folder.exists())
+    if not existing.is_dir():
+        raise DatasetError(f"--root {root}: {existing} is a file; pass a folder (it may be new)")
+    if from_path is None:
+        return
+    if not from_path.exists():
+        raise DatasetError(f"--from {from_path}: no such file or folder")
+    if from_path.is_file() and not _is_archive(from_path):
+        raise DatasetError(
+            f"--from {from_path}: a file that is not a zip or tar archive; pass the archive "
+            "as downloaded or the folder that holds the unpacked copy"
+        )
+    if not (from_path.is_file() or from_path.is_dir()):
+        raise DatasetError(f"--from {from_path}: neither a file nor a folder")
+    if from_path.resolve().is_relative_to((root / dataset.name).resolve()):
+        raise DatasetError(
+            f"--from {from_path} lies inside the output folder {root / dataset.name}; pass "
+            "another --root"
+        )
 
 
 def build(
@@ -1024,6 +931,10 @@ def build(
     progress: bool = True,
 ) -> Path:
     """Download (or take ``from_path``), unpack, convert and lay out a data set.
+
+    The arguments are checked before anything is written. A failed run leaves no partial
+    ``root/<name>``, no unpacked scratch and no empty folder it created; only an interrupted
+    download's ``.part`` stays, for the next run to resume.
 
     Parameters
     ----------
@@ -1047,39 +958,41 @@ def build(
     DatasetError
         With a message saying what failed and what to do.
     """
-    root = Path(root)
+    root = Path(root).expanduser()
+    from_path = Path(from_path).expanduser() if from_path is not None else None
+    _check_arguments(dataset, root, from_path)
     final = root / dataset.name
     if not force and _manifest_ok(final):
         print(f"{final}: already complete (MANIFEST intact); nothing to do (--force rebuilds)")
         return final
-    downloads = root / "downloads" / dataset.name
-    unpacked = downloads / "unpacked"  # scratch, fresh each run, removed once laid out
-    if unpacked.exists():
-        shutil.rmtree(unpacked)
-    password = next((s.password for s in dataset.sources if s.password), None)
-    if from_path is not None:
-        from_path = Path(from_path).expanduser()
-        if from_path.resolve().is_relative_to(final.resolve()):
-            raise DatasetError(
-                f"--from {from_path} lies inside the output folder {final}; pass another --root"
-            )
-        roots = _inputs_from(from_path, unpacked, password)
-        origin = str(from_path.resolve())
-    else:
+    sources = ()
+    if from_path is None:
         sources = dataset.sources or (dataset.discover() if dataset.discover else ())
         if not sources:
             raise ManualDownloadRequired(dataset.manual or f"{dataset.name}: pass --from")
-        roots = []
-        for source in sources:
-            archive = download(source, downloads, progress=progress)
-            roots.append(unpack(archive, unpacked / _archive_stem(archive), source.password))
-        origin = ", ".join(source.urls[0] for source in sources)
-    models = dataset.collect(roots)
-    folder = write_layout(dataset, models, root, origin, progress)
-    shutil.rmtree(unpacked, ignore_errors=True)
-    for empty in (downloads, downloads.parent):  # left by a --from run that unpacked an archive
-        if empty.is_dir() and not any(empty.iterdir()):
-            empty.rmdir()
+    downloads = root / "downloads" / dataset.name
+    created = [p for p in (downloads, downloads.parent, root, *root.parents) if not p.exists()]
+    unpacked = root / f".{dataset.name}.unpacked"  # scratch, fresh each run
+    if unpacked.exists():
+        shutil.rmtree(unpacked)
+    password = next((s.password for s in dataset.sources if s.password), None)
+    try:
+        if from_path is not None:
+            roots = _inputs_from(from_path, unpacked, password)
+            origin = str(from_path.resolve())
+        else:
+            roots = []
+            for source in sources:
+                archive = download(source, downloads, progress=progress)
+                roots.append(unpack(archive, unpacked / _archive_stem(archive), source.password))
+            origin = ", ".join(source.urls[0] for source in sources)
+        models = dataset.collect(roots)
+        folder = write_layout(dataset, models, root, origin, progress)
+    finally:
+        shutil.rmtree(unpacked, ignore_errors=True)
+        for folder_created in created:  # innermost first
+            if folder_created.is_dir() and not any(folder_created.iterdir()):
+                folder_created.rmdir()
     classes = sorted({model.class_name for model in models})
     expected = dataset.expected_models
     share = f" of the {expected}" if expected and expected != len(models) else ""
@@ -1130,6 +1043,13 @@ def epilog(dataset: Dataset) -> str:
     return "\n\n".join(parts) + "\n"
 
 
+def _path(text: str) -> Path:
+    """An argument naming a path; an empty one would silently mean the current folder."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path; name a folder or a file")
+    return Path(text)
+
+
 def parser_for(dataset: Dataset, description: str) -> argparse.ArgumentParser:
     """The common arguments: ``--root``, ``--from``, ``--force``, ``--quiet``.
 
@@ -1151,12 +1071,12 @@ def parser_for(dataset: Dataset, description: str) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument(
-        "--root", required=True, type=Path, help=f"folder that receives {dataset.name}/"
+        "--root", required=True, type=_path, help=f"folder that receives {dataset.name}/"
     )
     parser.add_argument(
         "--from",
         dest="from_path",
-        type=Path,
+        type=_path,
         metavar="PATH",
         help="convert a copy already on disk (a folder or a zip/tar archive); no network",
     )
@@ -1184,19 +1104,26 @@ def cli(
     Returns
     -------
     int
-        0 on success, 1 on a `DatasetError`, 2 when the download must be done by hand.
+        0 on success; 2 on any error (a `DatasetError`, a download to make by hand, a disk that
+        refuses), printed as one line on stderr, argparse's convention for a user error.
     """
     args = parser.parse_args(argv)
     dataset = make(args)
+    # The command owns its process and says what it does itself; pooch's INFO lines (and its
+    # advice to pass the hash to pooch.retrieve) are meant for programmers.
+    pooch.get_logger().setLevel("WARNING")
     try:
         build(dataset, args.root, args.from_path, force=args.force, progress=not args.quiet)
     except ManualDownloadRequired as exc:
-        print(f"{dataset.name}: cannot download automatically.\n{exc}", file=sys.stderr)
-        return 2
+        message = f"cannot download automatically. {exc}"
     except DatasetError as exc:
-        print(f"{dataset.name}: error: {exc}", file=sys.stderr)
-        return 1
-    return 0
+        message = str(exc)
+    except OSError as exc:  # the disk: an unwritable --root, a full disk
+        message = f"{exc.filename}: {exc.strerror}" if exc.filename else str(exc)
+    else:
+        return 0
+    print(f"{dataset.name}: error: {' '.join(message.split())}", file=sys.stderr)
+    return 2
 
 
 def main_for(dataset: Dataset, doc: str, argv: Sequence[str] | None = None) -> int:
@@ -1239,36 +1166,3 @@ def ids_by_range(model_id: int, classes: Sequence[str], per_class: int) -> str |
     """
     index = (model_id - 1) // per_class
     return classes[index] if 0 <= index < len(classes) and model_id >= 1 else None
-
-
-__all__ = [
-    "ChecksumError",
-    "Dataset",
-    "DatasetError",
-    "DownloadError",
-    "IncompleteDownloadError",
-    "ManualDownloadRequired",
-    "Model",
-    "Source",
-    "UnsafeArchiveError",
-    "build",
-    "check_archive",
-    "cli",
-    "copy_file",
-    "count_tokens",
-    "download",
-    "fetch",
-    "fetch_links",
-    "find_files",
-    "ids_by_range",
-    "main_for",
-    "off_face_count",
-    "open_maybe_gzip",
-    "parser_for",
-    "read_checksums",
-    "read_labels",
-    "record_checksum",
-    "safe_extract",
-    "sha256_of",
-    "unpack",
-]

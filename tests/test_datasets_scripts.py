@@ -1,9 +1,10 @@
-"""The data-set scripts: help, safe extraction, conversion, idempotence, resumable downloads.
+"""The data-set scripts: help, safe extraction, conversion, idempotence, downloads, errors.
 
 No test touches the network: downloads are served by an `http.server` on 127.0.0.1 in a thread
 (honouring ``Range``, able to cut a transfer short or answer an HTML page); archives are built
-here from tiny meshes. Where ../shared/data is present, its SHREC 2007 and PSB development copies
-are converted into tmp_path (never into the repository).
+here from tiny meshes. Command-line failures must print one line on stderr, exit with status 2
+and leave nothing half-written. Where ../shared/data is present, its SHREC 2007 and PSB
+development copies are converted into tmp_path (never into the repository).
 """
 
 from __future__ import annotations
@@ -213,11 +214,20 @@ def test_unsafe_archive_through_the_script_writes_nothing(tmp_path, capsys):
     archive = _unsafe_zip(tmp_path / "evil.zip", "dotdot", tmp_path)
     root = tmp_path / "root"
     status = SCRIPTS["shrec07_watertight"].main(["--root", str(root), "--from", str(archive)])
-    assert status == 1
-    assert "climbs out of the target with '..'" in capsys.readouterr().err
-    assert not (root / "shrec07_watertight").exists()
+    assert status == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "climbs out of the target with '..'" in err
+    assert not root.exists()  # not even the --root folder it would have created
     assert not (tmp_path / "evil.txt").exists()
-    assert [p for p in root.rglob("*") if p.is_file()] == []
+
+
+def test_tar_without_extraction_filters_is_refused_clearly(tmp_path, monkeypatch):
+    # Python 3.10 before 3.10.12 and 3.11 before 3.11.4 lack PEP 706's filters.
+    archive = make_tar(tmp_path / "w.tar.gz", {"m/1.off": off_text()})
+    monkeypatch.delattr(tarfile, "data_filter")
+    with pytest.raises(dc.DatasetError, match=r"PEP 706: Python 3\.10\.12, 3\.11\.4"):
+        dc.safe_extract(archive, tmp_path / "out")
+    assert list(tmp_path.iterdir()) == [archive]
 
 
 @pytest.mark.parametrize("fmt", ["zip", "tar"])
@@ -452,6 +462,83 @@ def test_from_inside_the_output_folder_is_refused(tmp_path):
 
 
 # --------------------------------------------------------------------------------------------
+# Command-line errors: one line on stderr, status 2, nothing half-written
+
+
+def _bad_tosca(tmp_path: Path) -> Path:
+    vert, tri = _vert_tri(1.0)
+    return make_zip(
+        tmp_path / "t.zip",
+        {"cat0.vert": vert, "cat0.tri": tri, "cat1.vert": vert, "cat1.tri": "1 2 9\n"},
+    )
+
+
+@pytest.mark.parametrize(
+    "case, expected",
+    [
+        ("missing_from", "no such file or folder"),
+        ("from_not_an_archive", "not a zip or tar archive"),
+        ("root_is_a_file", "is a file; pass a folder"),
+        ("root_under_a_file", "is a file; pass a folder"),
+        ("conversion_fails", "neither 0- nor 1-based"),
+        ("collection_fails", "no models found"),
+    ],
+)
+def test_command_line_error_is_one_line_and_leaves_nothing(tmp_path, capsys, case, expected):
+    root = tmp_path / "root"
+    source = {
+        "missing_from": tmp_path / "nope.zip",
+        "from_not_an_archive": tmp_path / "notes.txt",
+        "conversion_fails": _bad_tosca(tmp_path),
+        "collection_fails": make_zip(tmp_path / "empty.zip", {"readme.txt": "no meshes"}),
+    }.get(case, _bad_tosca(tmp_path))
+    if case == "from_not_an_archive":
+        source.write_text("x")
+    if case == "root_is_a_file":
+        root.write_text("a file")
+    if case == "root_under_a_file":
+        (tmp_path / "file").write_text("a file")
+        root = tmp_path / "file" / "root"
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    status = SCRIPTS["tosca"].main(["--root", str(root), "--from", str(source), "--quiet"])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert len(err.splitlines()) == 1 and err.startswith("tosca: error: ") and expected in err
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
+
+
+@pytest.mark.parametrize("option", ["--root", "--from"])
+def test_empty_path_is_a_usage_error(tmp_path, option):
+    # An empty --root would otherwise mean the current folder.
+    args = {"--root": str(tmp_path / "root"), "--from": str(tmp_path)}
+    args[option] = ""
+    result = run_script("faust", *(item for pair in args.items() for item in pair))
+    assert result.returncode == 2
+    assert f"argument {option}: an empty path" in result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failed_rebuild_keeps_the_complete_copy(tmp_path, capsys):
+    vert, tri = _vert_tri(1.0)
+    good = make_zip(tmp_path / "good.zip", {"cat0.vert": vert, "cat0.tri": tri})
+    root = tmp_path / "root"
+    assert SCRIPTS["tosca"].main(["--root", str(root), "--from", str(good), "--quiet"]) == 0
+    before = tree(root)
+    args = ["--root", str(root), "--from", str(_bad_tosca(tmp_path)), "--force", "--quiet"]
+    assert SCRIPTS["tosca"].main(args) == 2
+    assert tree(root) == before  # the earlier copy, whole; no partial folder beside it
+
+
+def test_command_line_error_in_a_process(tmp_path):
+    root = tmp_path / "root"
+    archive = _bad_tosca(tmp_path)
+    result = run_script("tosca", "--root", str(root), "--from", str(archive), "--quiet")
+    assert result.returncode == 2
+    assert len(result.stderr.splitlines()) == 1 and "neither 0- nor 1-based" in result.stderr
+    assert not root.exists()
+
+
+# --------------------------------------------------------------------------------------------
 # Downloads from a local server
 
 
@@ -547,14 +634,16 @@ def test_truncated_download_is_detected_then_resumed(tmp_path, http_files):
         dc.download(source, directory, progress=False)
     assert not (directory / "data.zip").exists()  # a partial download never passes as complete
     part = directory / "data.zip.part"
-    assert part.stat().st_size == len(data) // 2
+    kept = part.read_bytes()
+    assert 0 < len(kept) <= len(data) // 2 and data.startswith(kept)
 
     path = dc.download(source, directory, progress=False)
     assert path.read_bytes() == data
-    assert http_files.ranges[-1] == f"bytes={len(data) // 2}-"  # resumed, not restarted
+    assert http_files.ranges[-1] == f"bytes={len(kept)}-"  # resumed, not restarted
     assert not part.exists()
     digest = hashlib.sha256(data).hexdigest()
     assert dc.read_checksums(directory / "SHA256SUMS") == {"data.zip": digest}
+    assert (directory / "SHA256SUMS").read_text() == f"{digest}  data.zip\n"  # sha256sum -c
 
     n_requests = len(http_files.ranges)
     dc.download(source, directory, progress=False)  # present and verified: no request
@@ -584,34 +673,57 @@ def test_server_ignoring_range_restarts_cleanly(tmp_path, http_files):
     )
 
 
-def test_part_already_complete_is_verified_and_renamed(tmp_path, http_files):
-    # A run stopped between the last byte and the rename: the server answers 416 to the resume.
+@pytest.mark.parametrize("part_bytes", ["complete", "longer"])
+def test_part_the_server_cannot_resume_restarts_cleanly(tmp_path, http_files, part_bytes):
+    # A run stopped between the last byte and the rename, or a part longer than the file: the
+    # server answers 416 to the resume, and the file is fetched again from its first byte.
     data = _payload(tmp_path)
     url = http_files.serve("/data.zip", data)
     directory = tmp_path / "dl"
     directory.mkdir()
-    (directory / "data.zip.part").write_bytes(data)
+    part = data if part_bytes == "complete" else data + b"trailing junk"
+    (directory / "data.zip.part").write_bytes(part)
     (directory / "data.zip.part.url").write_text(url)
     assert (
         dc.download(dc.Source("data.zip", (url,)), directory, progress=False).read_bytes() == data
     )
-    assert http_files.ranges == [f"bytes={len(data)}-"]
+    assert http_files.ranges == [f"bytes={len(part)}-", None]
+    assert sorted(p.name for p in directory.iterdir()) == ["SHA256SUMS", "data.zip"]
 
 
-def test_checksum_mismatch_fails_clearly(tmp_path, http_files):
+def test_download_differing_from_the_published_sha256_is_refused(tmp_path, http_files):
     data = _payload(tmp_path)
     url = http_files.serve("/data.zip", data)
     directory = tmp_path / "dl"
     wrong = "0" * 64
-    with pytest.raises(dc.ChecksumError, match=f"expected {wrong}; the download was discarded"):
+    with pytest.raises(dc.ChecksumError, match=f"expected sha256:{wrong} but got") as error:
         dc.download(dc.Source("data.zip", (url,), sha256=wrong), directory, progress=False)
-    assert not (directory / "data.zip").exists() and not (directory / "data.zip.part").exists()
+    assert "the published one" in str(error.value)
+    assert sorted(p.name for p in directory.iterdir()) == []  # no file, no part, no record
 
+    right = hashlib.sha256(data).hexdigest()
+    source = dc.Source("data.zip", (url,), sha256=right.upper())
+    assert dc.download(source, directory, progress=False).read_bytes() == data
+    assert not (directory / "SHA256SUMS").exists()  # a published sum is not recorded
+
+
+def test_recorded_sha256_guards_later_downloads(tmp_path, http_files):
+    data = _payload(tmp_path)
+    url = http_files.serve("/data.zip", data)
+    directory = tmp_path / "dl"
     source = dc.Source("data.zip", (url,))
     path = dc.download(source, directory, progress=False)  # records the checksum
-    path.write_bytes(data[:-1] + bytes([data[-1] ^ 1]))  # the file changes on disk afterwards
-    with pytest.raises(dc.ChecksumError, match=r"differs from the expected \w+ \(recorded in"):
+
+    path.write_bytes(data[:-1] + bytes([data[-1] ^ 1]))  # damaged on disk: fetched again
+    assert dc.download(source, directory, progress=False).read_bytes() == data
+
+    path.unlink()  # the source now serves another file under the same name: refused
+    http_files.serve(
+        "/data.zip", make_zip(tmp_path / "other.zip", {"m/2.off": off_text()}).read_bytes()
+    )
+    with pytest.raises(dc.ChecksumError, match="recorded in .*SHA256SUMS by the first download"):
         dc.download(source, directory, progress=False)
+    assert sorted(p.name for p in directory.iterdir()) == ["SHA256SUMS"]
 
 
 def test_moved_offline_and_html_are_explained(tmp_path, http_files):
