@@ -1050,6 +1050,13 @@ def _path(text: str) -> Path:
     return Path(text)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a bad argument told on one line like every other error (status 2)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def parser_for(dataset: Dataset, description: str) -> argparse.ArgumentParser:
     """The common arguments: ``--root``, ``--from``, ``--force``, ``--quiet``.
 
@@ -1064,7 +1071,7 @@ def parser_for(dataset: Dataset, description: str) -> argparse.ArgumentParser:
     -------
     argparse.ArgumentParser
     """
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog=f"{dataset.name}.py",
         description=description,
         epilog=epilog(dataset),
@@ -1104,8 +1111,10 @@ def cli(
     Returns
     -------
     int
-        0 on success; 2 on any error (a `DatasetError`, a download to make by hand, a disk that
-        refuses), printed as one line on stderr, argparse's convention for a user error.
+        0 done; 2 on any error (a `DatasetError`, a download to make by hand, a disk that
+        refuses), with one line ``<prog>: error: ...`` on stderr, as argparse does for a bad
+        argument; 130 on Ctrl-C (128 + SIGINT, as a shell reports it), with one line. Either way
+        nothing half-written is left (`build`). The same convention as nodalgraph's commands.
     """
     args = parser.parse_args(argv)
     dataset = make(args)
@@ -1114,6 +1123,9 @@ def cli(
     pooch.get_logger().setLevel("WARNING")
     try:
         build(dataset, args.root, args.from_path, force=args.force, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"{parser.prog}: interrupted", file=sys.stderr)
+        return 130
     except ManualDownloadRequired as exc:
         message = f"cannot download automatically. {exc}"
     except DatasetError as exc:
@@ -1122,7 +1134,7 @@ def cli(
         message = f"{exc.filename}: {exc.strerror}" if exc.filename else str(exc)
     else:
         return 0
-    print(f"{dataset.name}: error: {' '.join(message.split())}", file=sys.stderr)
+    print(f"{parser.prog}: error: {' '.join(message.split())}", file=sys.stderr)
     return 2
 
 

@@ -14,6 +14,7 @@ import gzip
 import hashlib
 import importlib
 import io
+import shutil
 import socket
 import stat
 import subprocess
@@ -503,7 +504,7 @@ def test_command_line_error_is_one_line_and_leaves_nothing(tmp_path, capsys, cas
     status = SCRIPTS["tosca"].main(["--root", str(root), "--from", str(source), "--quiet"])
     err = capsys.readouterr().err
     assert status == 2
-    assert len(err.splitlines()) == 1 and err.startswith("tosca: error: ") and expected in err
+    assert len(err.splitlines()) == 1 and err.startswith("tosca.py: error: ") and expected in err
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
 
 
@@ -514,7 +515,8 @@ def test_empty_path_is_a_usage_error(tmp_path, option):
     args[option] = ""
     result = run_script("faust", *(item for pair in args.items() for item in pair))
     assert result.returncode == 2
-    assert f"argument {option}: an empty path" in result.stderr
+    assert result.stderr.startswith(f"faust.py: error: argument {option}: an empty path")
+    assert len(result.stderr.splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
 
 
@@ -527,6 +529,26 @@ def test_failed_rebuild_keeps_the_complete_copy(tmp_path, capsys):
     args = ["--root", str(root), "--from", str(_bad_tosca(tmp_path)), "--force", "--quiet"]
     assert SCRIPTS["tosca"].main(args) == 2
     assert tree(root) == before  # the earlier copy, whole; no partial folder beside it
+
+
+def test_ctrl_c_while_writing_exits_130_and_leaves_nothing(tmp_path, capsys):
+    shrec = SCRIPTS["shrec07_watertight"]
+    archive = make_zip(tmp_path / "w.zip", {"m/1.off": off_text(), "m/2.off": off_text()})
+
+    def interrupted(mesh: Path, destination: Path) -> None:
+        if destination.name == "2.off":  # the first mesh is written, the second never
+            raise KeyboardInterrupt
+        shutil.copyfile(mesh, destination)
+
+    dataset = replace(
+        shrec.DATASET,
+        collect=lambda roots: [replace(m, writer=interrupted) for m in shrec.collect(roots)],
+    )
+    root = tmp_path / "root"
+    argv = ["--root", str(root), "--from", str(archive), "--quiet"]
+    assert dc.main_for(dataset, "SHREC 2007.", argv) == 130
+    assert capsys.readouterr().err == "shrec07_watertight.py: interrupted\n"
+    assert not root.exists()
 
 
 def test_command_line_error_in_a_process(tmp_path):
