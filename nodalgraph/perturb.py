@@ -7,6 +7,10 @@ here: `add_noise` (isotropic Gaussian displacement of the vertices, same connect
 of a segmentation of one version onto the faces of another, so that two segmentations of
 different triangulations can be compared face by face. The three live together because each is
 about versions of one surface; none of them is specific to a study.
+
+Errors follow `nodalgraph.errors`: noise and simplification belong to the mesh stage
+(`MeshError`); the label transfer carries segmentations, and raises `NodalError` as the other
+segmentation functions do.
 """
 
 from __future__ import annotations
@@ -209,10 +213,8 @@ def transfer_face_labels(source: Mesh, labels, target: Mesh) -> np.ndarray:
 
     Raises
     ------
-    MeshError
-        `source` or `target` not a Mesh.
     NodalError
-        `labels` not one per source face.
+        `source` or `target` not a Mesh, or `labels` not one per source face.
     """
     from scipy.spatial import cKDTree
     from trimesh.triangles import closest_point
@@ -220,7 +222,9 @@ def transfer_face_labels(source: Mesh, labels, target: Mesh) -> np.ndarray:
     where = "transfer_face_labels"
     for name, mesh in (("source", source), ("target", target)):
         if not isinstance(mesh, Mesh):
-            raise MeshError(f"{where}: {name} must be a nodalgraph.Mesh, got {type(mesh).__name__}")
+            raise NodalError(
+                f"{where}: {name} must be a nodalgraph.Mesh, got {type(mesh).__name__}"
+            )
     labels = np.asarray(labels)
     if labels.shape != (source.n_faces,):
         raise NodalError(

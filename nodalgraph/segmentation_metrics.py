@@ -272,9 +272,7 @@ def _cut_edges(mesh: Mesh, codes: np.ndarray) -> np.ndarray:
 
 def _edge_graph(mesh: Mesh) -> tuple[sp.csr_matrix, np.ndarray]:
     """The mesh's edge graph weighted by edge length, and the lengths of ``mesh.edges``."""
-    lengths = np.linalg.norm(
-        mesh.vertices[mesh.edges[:, 0]] - mesh.vertices[mesh.edges[:, 1]], axis=1
-    )
+    lengths = mesh.edge_lengths
     n = mesh.n_vertices
     graph = sp.coo_matrix((lengths, (mesh.edges[:, 0], mesh.edges[:, 1])), shape=(n, n))
     return graph.tocsr(), lengths

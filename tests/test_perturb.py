@@ -134,5 +134,5 @@ def test_label_transfer_bad_input():
     fine, coarse = ng.icosphere(2), ng.icosphere(1)
     with pytest.raises(ng.NodalError, match="one per source face"):
         ng.transfer_face_labels(fine, np.arange(coarse.n_faces), coarse)
-    with pytest.raises(ng.MeshError, match="target must be a nodalgraph.Mesh"):
+    with pytest.raises(ng.NodalError, match="target must be a nodalgraph.Mesh"):
         ng.transfer_face_labels(fine, np.arange(fine.n_faces), None)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import nodalgraph as ng
 from nodalgraph.render import render_functions, render_nodal_domains
@@ -233,3 +235,36 @@ def test_a_render_replaces_an_existing_file_whole(tmp_path, sphere):
     render_functions(sphere, sphere.vertices[:, 2], path, size=1.0)
     assert _pixels(path).shape[:2] == (100, 100)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["picture.png"]  # no temporary left
+
+
+_numbers = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(10**6), 10**6),
+    st.sampled_from([np.float32(20.0), np.int8(-60), np.uint8(3), np.float64(1e300), True]),
+)
+
+
+@settings(max_examples=20)  # each valid example draws a picture
+@given(
+    view=st.one_of(
+        st.none(), st.tuples(_numbers, _numbers), st.text(max_size=2), _numbers, st.tuples(_numbers)
+    ),
+    size=_numbers,
+    columns=_numbers,
+)
+def test_any_view_size_and_columns_give_a_picture_or_a_render_error(view, size, columns):
+    import tempfile
+    from pathlib import Path
+
+    mesh = ng.icosphere(1)
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "new" / "x.png"
+        try:
+            written = render_functions(
+                mesh, mesh.vertices[:, 2], path, view=view, size=size, columns=columns
+            )
+        except ng.RenderError as exc:
+            assert any(name in str(exc) for name in ("view", "size", "columns"))
+            assert not (Path(folder) / "new").exists()  # nothing created
+        else:
+            assert written == path and _pixels(path).shape[2] == 3

@@ -117,7 +117,7 @@ def test_closed_model_coarsens_only_larger_models():
 
 
 def test_make_figures_checks_its_arguments_before_writing(tmp_path):
-    with pytest.raises(ValueError, match="'spectra'"):
+    with pytest.raises(ng.NodalGraphError, match="'spectra'"):
         ng.studies.make_figures(tmp_path / "out", only=["lengths", "spectra"])
     with pytest.raises(ng.NodalGraphError, match="is a folder"):
         ng.studies.make_figures(tmp_path / "out", data=tmp_path / "no such data")

@@ -465,17 +465,49 @@ def test_sphere_cubic_fem_below_0_002_and_every_linear_method(sphere_study):
 
 def test_study_table_and_rankings(rectangle_study):
     rows = error_rows(rectangle_study)
-    cubic = next(r for r in rows if r["operator"] == "fem_cubic")
+    cubic = next(r for r in rows if r.operator == "fem_cubic")
     errors = rectangle_study.find("rectangle, jittered", "fem_cubic").score.eigenfunction_errors
-    assert cubic["median 101-200"] == np.median(errors[100:200])
-    assert cubic["max 1-50"] == errors[:50].max()
-    assert sum(r["mesh"] == "9x refined" for r in rows) == len(LINEAR_ON_BOUNDED)
+    assert cubic.medians[2] == np.median(errors[100:200])
+    assert cubic.to_dict()["median 101-200"] == cubic.medians[2]
+    assert cubic.maxima[0] == errors[:50].max()
+    assert sum(r.mesh == "9x refined" for r in rows) == len(LINEAR_ON_BOUNDED)
     rankings = ranking_rows(rectangle_study)
-    claims = {r["claim"]: r for r in rankings}
+    claims = {r.claim: r for r in rankings}
     refined_claim = claims["fem_cubic < every linear method 9x refined"]
-    assert all(refined_claim[key].startswith("held") for key in ("1-50", "51-100", "101-200"))
+    assert all(verdict.startswith("held") for verdict in refined_claim.verdicts)
+    assert refined_claim.to_dict()["101-200"] == refined_claim.verdicts[2]
     table = markdown_table(rows)
     assert table.count("\n") == len(rows) + 2 and "| fem_cubic |" in table
+    assert rectangle_study.failures == ()
+
+
+def test_a_failing_run_does_not_stop_the_study():
+    # k = 30 on a 12-vertex mesh: the solve of every linear operator fails; Belkin is not built
+    # on a mesh with boundary (skipped by design, not a failure); the other case is scored.
+    small = Case(
+        "tiny",
+        "rectangle",
+        "uniform",
+        rectangle_mesh("uniform", n_vertices=16),
+        ExactRectangle(),
+        "neumann",
+    )
+    good = Case(
+        "rectangle",
+        "rectangle",
+        "uniform",
+        rectangle_mesh("uniform", n_vertices=200),
+        ExactRectangle(),
+        "neumann",
+    )
+    study = run_study([small, good], ["fem_linear", "belkin"], k=30, refine=False)
+    (failure,) = study.failures
+    assert failure.item == "fem_linear on the tiny" and failure.error.startswith("SolverError")
+    assert study.find("rectangle", "fem_linear").score is not None
+    assert not study.find("tiny", "belkin").failed
+    rows = {(r.case, r.operator): r for r in error_rows(study)}
+    assert rows["tiny", "fem_linear"].note.startswith("failed: SolverError")
+    assert "failed: SolverError" in markdown_table(error_rows(study))
 
 
 def test_command_writes_figures_and_table(tmp_path):

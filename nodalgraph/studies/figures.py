@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import NodalGraphError
 from ..output import output_path, written_atomically
 from ..perturb import add_noise, simplify
 from . import nodal_counts, psb, robustness
@@ -138,16 +139,14 @@ def make_figures(out, *, small: bool = False, data=None, cache_dir=None, only=No
 
     Raises
     ------
-    ValueError
-        `only` names an unknown study.
     NodalGraphError
-        No shared data folder (see `data_root`).
+        `only` names an unknown study, or there is no shared data folder (see `data_root`).
     RenderError
         `out` is a file or lies under one.
     """
     wanted = set(STUDIES) if only is None else set(only)
     if not wanted <= set(STUDIES):
-        raise ValueError(
+        raise NodalGraphError(
             f"make_figures: only must name studies among {STUDIES}, got unknown "
             f"{sorted(wanted - set(STUDIES))}"
         )

@@ -10,6 +10,8 @@ from .error import Score, best_match_errors, eigenvalue_errors, l2_mass, project
 from .exact import ExactCylinder, ExactRectangle, ExactSolution, ExactSphere, Modes
 from .meshes import Case, cylinder_mesh, rectangle_mesh, sphere_mesh, study_cases
 from .study import (
+    ErrorRow,
+    RankingRow,
     Result,
     Study,
     error_rows,
@@ -23,11 +25,13 @@ from .study import (
 
 __all__ = [
     "Case",
+    "ErrorRow",
     "ExactCylinder",
     "ExactRectangle",
     "ExactSolution",
     "ExactSphere",
     "Modes",
+    "RankingRow",
     "Result",
     "Score",
     "Study",

@@ -130,9 +130,9 @@ def main(argv: list[str] | None = None) -> int:
                     )
         written += [table, out / "errors.csv"]
     print("wrote", *(str(staged.final(p)) for p in written), sep="\n  ")
-    # An operator that was built but whose solve failed; those not built (Belkin on meshes with
-    # boundary) are skipped by design.
-    failed = [r for r in study.results if r.score is None and r.order > 0]
+    # A run that failed (Study.failures); operators not built (Belkin on meshes with boundary)
+    # are skipped by design.
+    failed = [r for r in study.results if r.failed]
     if failed:
         first = failed[0]
         raise RunFailed(

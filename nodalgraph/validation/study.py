@@ -20,9 +20,10 @@ from pathlib import Path
 import numpy as np
 
 from ..eigen import eigensolve
-from ..errors import OperatorError, SolverError
+from ..errors import OperatorError
 from ..operators import laplacian, operator_kinds
 from ..refine import dof_mesh, subdivide
+from ..studies.failures import Failure, attempt
 from .error import Score, l2_mass, projection_errors, score
 from .exact import ExactCylinder
 from .meshes import Case, cylinder_mesh, study_cases
@@ -62,6 +63,10 @@ class Result:
         Polynomial order of the operator (1 for the vertex-based ones); 0 if it was not built.
     note : str
         Why it was skipped, or the shift the solver needed.
+    error : str
+        Empty, or the error of a run that failed (``"SolverError: ..."``): a solve or score that
+        raised, as opposed to an operator that does not apply to the mesh (Belkin's on a mesh
+        with boundary), which is skipped by design and noted in `note`.
     """
 
     case: Case
@@ -70,10 +75,16 @@ class Result:
     score: Score | None
     order: int = 0
     note: str = ""
+    error: str = ""
 
     @property
     def label(self) -> str:
         return f"{self.kind} (9x refined)" if self.refined else self.kind
+
+    @property
+    def failed(self) -> bool:
+        """The run failed (see `error`)."""
+        return bool(self.error)
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,6 +119,15 @@ class Study:
     def case_names(self) -> list[str]:
         return list(dict.fromkeys(result.case.name for result in self.results))
 
+    @property
+    def failures(self) -> tuple[Failure, ...]:
+        """Every run that failed, with its error; the other runs were scored."""
+        return tuple(
+            Failure("validation", f"{r.label} on the {r.case.name}", "", r.error)
+            for r in self.results
+            if r.failed
+        )
+
 
 def run_study(
     cases: Sequence[Case] | None = None,
@@ -134,8 +154,10 @@ def run_study(
     Returns
     -------
     Study
-        An operator that cannot be built on a mesh (Belkin on meshes with boundary) or whose
-        solve fails gets a `Result` with ``score=None`` and the reason in `note`.
+        An operator that cannot be built on a mesh (Belkin on meshes with boundary) gets a
+        `Result` with ``score=None`` and the reason in `note`; a run that fails for any other
+        reason (the solve, the score, the refinement) gets ``score=None`` and its error in
+        `error`, listed in `Study.failures`, and the study goes on with the others.
 
     Raises
     ------
@@ -154,9 +176,14 @@ def run_study(
         coarse = [_run(case, case.mesh, kind, False, k, progress) for kind in kinds]
         results += coarse
         if refine:
-            fine = subdivide(case.mesh, 3)
             linear = [r.kind for r in coarse if r.order == 1]
-            results += [_run(case, fine, kind, True, k, progress) for kind in linear]
+            failures = []
+            fine = attempt(lambda case=case: subdivide(case.mesh, 3), failures, "validation", "")
+            if fine is None:
+                error = f"refinement failed: {failures[0].error}"
+                results += [Result(case, kind, True, None, 1, error, error) for kind in linear]
+            else:
+                results += [_run(case, fine, kind, True, k, progress) for kind in linear]
     return Study(results, k)
 
 
@@ -165,13 +192,18 @@ def _run(case: Case, mesh, kind: str, refined: bool, k: int, progress: bool) -> 
         operator = laplacian(mesh, kind, boundary=case.boundary)
     except OperatorError as exc:
         return Result(case, kind, refined, None, 0, "not built: " + str(exc).split(";")[0])
+    except Exception as exc:  # noqa: BLE001 - one failing run must not stop the study
+        error = f"{type(exc).__name__}: {exc}"
+        return Result(case, kind, refined, None, 0, error, error)
     try:
         spectrum = eigensolve(operator, k)
-    except SolverError as exc:
-        return Result(case, kind, refined, None, operator.order, str(exc))
+        scored = score(spectrum, case.exact)
+    except Exception as exc:  # noqa: BLE001 - one failing run must not stop the study
+        error = f"{type(exc).__name__}: {exc}"
+        return Result(case, kind, refined, None, operator.order, str(exc), error)
     # Levy's operator is indefinite on uneven masses: eigensolve shifts below its spectrum.
     note = "" if operator.semidefinite else f"indefinite stiffness: shift {spectrum.sigma:.3g}"
-    result = Result(case, kind, refined, score(spectrum, case.exact), operator.order, note)
+    result = Result(case, kind, refined, scored, operator.order, note)
     if progress:
         errors = result.score.eigenfunction_errors
         print(
@@ -186,7 +218,53 @@ def _range_errors(errors: np.ndarray, first: int, last: int) -> np.ndarray:
     return errors[first - 1 : min(last, errors.size)]
 
 
-def error_rows(study: Study) -> list[dict]:
+@dataclass(frozen=True)
+class ErrorRow:
+    """One line of the error table (`error_rows`): an operator on a mesh.
+
+    Attributes
+    ----------
+    case : str
+    operator : str
+    mesh : str
+        ``"coarse"`` or ``"9x refined"``.
+    dofs : int or None
+        None when the run has no score.
+    medians, maxima : tuple of float
+        The median and the largest eigenfunction error over each range of `RANGES` (NaN for a
+        range beyond k); empty without a score.
+    best_match_median : float or None
+        The median best-match error over the last range (`best_match_errors`).
+    note : str
+        Why the run was skipped or failed, or the solver's shift.
+    """
+
+    case: str
+    operator: str
+    mesh: str
+    dofs: int | None = None
+    medians: tuple = ()
+    maxima: tuple = ()
+    best_match_median: float | None = None
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        """The table's columns by name: ``median a-b`` and ``max a-b`` for each range."""
+        row = {"case": self.case, "operator": self.operator, "mesh": self.mesh}
+        if self.dofs is None:
+            row["note"] = self.note
+            return row
+        row["dofs"] = self.dofs
+        for (first, last), median, maximum in zip(RANGES, self.medians, self.maxima, strict=True):
+            row[f"median {first}-{last}"] = median
+            row[f"max {first}-{last}"] = maximum
+        first, last = RANGES[-1]
+        row[f"best match median {first}-{last}"] = self.best_match_median
+        row["note"] = self.note
+        return row
+
+
+def error_rows(study: Study) -> list[ErrorRow]:
     """One row per operator and mesh: median and max error over each of `RANGES`.
 
     Parameters
@@ -196,33 +274,31 @@ def error_rows(study: Study) -> list[dict]:
 
     Returns
     -------
-    list of dict
-        Keys ``case``, ``operator``, ``mesh`` ("coarse" or "9x refined"), ``dofs``, then
-        ``median a-b`` and ``max a-b`` for each range, and ``best match median 101-200`` (the
-        diagnostic of `best_match_errors`), or ``note`` for operators that were skipped.
+    list of ErrorRow
+        Runs without a score (skipped or failed) carry the reason in ``note``.
     """
     rows = []
     for result in study.results:
-        row = {
-            "case": result.case.name,
-            "operator": result.kind,
-            "mesh": "9x refined" if result.refined else "coarse",
-        }
+        mesh = "9x refined" if result.refined else "coarse"
         if result.score is None:
-            row["note"] = result.note
-            rows.append(row)
+            note = f"failed: {result.error}" if result.failed else result.note
+            rows.append(ErrorRow(result.case.name, result.kind, mesh, note=note))
             continue
         errors = result.score.eigenfunction_errors
-        row["dofs"] = result.score.n_dofs
-        for first, last in RANGES:
-            part = _range_errors(errors, first, last)
-            row[f"median {first}-{last}"] = float(np.median(part)) if part.size else np.nan
-            row[f"max {first}-{last}"] = float(part.max()) if part.size else np.nan
-        first, last = RANGES[-1]
-        best = _range_errors(result.score.best_match_errors, first, last)
-        row[f"best match median {first}-{last}"] = float(np.median(best)) if best.size else np.nan
-        row["note"] = result.note
-        rows.append(row)
+        parts = [_range_errors(errors, first, last) for first, last in RANGES]
+        best = _range_errors(result.score.best_match_errors, *RANGES[-1])
+        rows.append(
+            ErrorRow(
+                result.case.name,
+                result.kind,
+                mesh,
+                result.score.n_dofs,
+                tuple(float(np.median(p)) if p.size else np.nan for p in parts),
+                tuple(float(p.max()) if p.size else np.nan for p in parts),
+                float(np.median(best)) if best.size else np.nan,
+                result.note,
+            )
+        )
     return rows
 
 
@@ -276,49 +352,88 @@ def _why(pairs: list[tuple[Result, Result]], first: int, last: int) -> str:
     return "; ".join(dict.fromkeys(causes))
 
 
-def _chain_row(study: Study, case: str, claim: str, chain: list[Result]) -> dict:
-    row = {"case": case, "claim": claim}
+@dataclass(frozen=True)
+class RankingRow:
+    """One claim of the paper on one case, and whether it held in each range (`ranking_rows`).
+
+    Attributes
+    ----------
+    case : str
+    claim : str
+        E.g. ``"fem_cubic < fem_cubic_lumped < fem_linear < meyer < desbrun"``.
+    verdicts : tuple of str
+        One a range of `RANGES`: ``"held: ..."`` or ``"failed: ..."`` with the medians, or
+        ``"n/a"`` when an operator is missing or k is below the range.
+    why : tuple of str
+        One a range: the cause of a failed ranking ("" where it held).
+    """
+
+    case: str
+    claim: str
+    verdicts: tuple
+    why: tuple
+
+    def to_dict(self) -> dict:
+        """The table's columns by name: one a range, and ``why <range>`` where it failed."""
+        row = {"case": self.case, "claim": self.claim}
+        for (first, last), verdict, why in zip(RANGES, self.verdicts, self.why, strict=True):
+            row[f"{first}-{last}"] = verdict
+            if why:
+                row[f"why {first}-{last}"] = why
+        return row
+
+
+def _chain_row(study: Study, case: str, claim: str, chain: list[Result]) -> RankingRow:
+    verdicts, whys = [], []
     missing = [r for r in chain if r is None or r.score is None]
     for first, last in RANGES:
-        key = f"{first}-{last}"
         if missing or study.k < last:
-            row[key] = "n/a"
+            verdicts.append("n/a")
+            whys.append("")
             continue
         medians = [_median(r, first, last) for r in chain]
         inverted = [
             (chain[i], chain[i + 1]) for i in range(len(chain) - 1) if medians[i] >= medians[i + 1]
         ]
         if not inverted:
-            row[key] = "held: " + " < ".join(f"{m:.2g}" for m in medians)
+            verdicts.append("held: " + " < ".join(f"{m:.2g}" for m in medians))
+            whys.append("")
         else:
-            row[key] = "failed: " + ", ".join(
-                f"{r.label} {m:.2g}" for r, m in zip(chain, medians, strict=True)
+            verdicts.append(
+                "failed: "
+                + ", ".join(f"{r.label} {m:.2g}" for r, m in zip(chain, medians, strict=True))
             )
-            row[f"why {key}"] = _why(inverted, first, last)
-    return row
+            whys.append(_why(inverted, first, last))
+    return RankingRow(case, claim, tuple(verdicts), tuple(whys))
 
 
-def _best_row(study: Study, case: str, claim: str, best: Result | None, others: list[Result]):
-    row = {"case": case, "claim": claim}
+def _best_row(
+    study: Study, case: str, claim: str, best: Result | None, others: list[Result]
+) -> RankingRow:
+    verdicts, whys = [], []
     others = [r for r in others if r is not None and r.score is not None and r is not best]
     for first, last in RANGES:
-        key = f"{first}-{last}"
         if best is None or best.score is None or not others or study.k < last:
-            row[key] = "n/a"
+            verdicts.append("n/a")
+            whys.append("")
             continue
         mine = _median(best, first, last)
         beaten = [r for r in others if _median(r, first, last) <= mine]
         if not beaten:
-            row[key] = f"held: {mine:.2g} < {min(_median(r, first, last) for r in others):.2g}"
-        else:
-            row[key] = f"failed: {best.label} {mine:.2g} vs " + ", ".join(
-                f"{r.label} {_median(r, first, last):.2g}" for r in beaten
+            verdicts.append(
+                f"held: {mine:.2g} < {min(_median(r, first, last) for r in others):.2g}"
             )
-            row[f"why {key}"] = _why([(best, r) for r in beaten], first, last)
-    return row
+            whys.append("")
+        else:
+            verdicts.append(
+                f"failed: {best.label} {mine:.2g} vs "
+                + ", ".join(f"{r.label} {_median(r, first, last):.2g}" for r in beaten)
+            )
+            whys.append(_why([(best, r) for r in beaten], first, last))
+    return RankingRow(case, claim, tuple(verdicts), tuple(whys))
 
 
-def ranking_rows(study: Study) -> list[dict]:
+def ranking_rows(study: Study) -> list[RankingRow]:
     """Whether the paper's rankings held on each case, per index range of `RANGES`.
 
     The claims (Reuter et al. 2009, Section 3): on the rectangle (and here also the cylinder)
@@ -335,9 +450,7 @@ def ranking_rows(study: Study) -> list[dict]:
 
     Returns
     -------
-    list of dict
-        Keys ``case``, ``claim``, one key per range ("held: ..." or "failed: ..." with the
-        medians, or "n/a" when an operator is missing), and ``why <range>`` where it failed.
+    list of RankingRow
     """
     rows = []
     for case in study.case_names:
@@ -381,15 +494,15 @@ def ranking_rows(study: Study) -> list[dict]:
     return rows
 
 
-def markdown_table(rows: list[dict], digits: int = 3) -> str:
-    """A GitHub markdown table of `rows` (dicts), columns in order of first appearance.
+def markdown_table(rows: list, digits: int = 3) -> str:
+    """A GitHub markdown table of `rows`, columns in order of first appearance.
 
     Floats are written with `digits` significant digits; missing entries stay empty.
 
     Parameters
     ----------
-    rows : list of dict
-        E.g. from `error_rows` or `ranking_rows`.
+    rows : list of dict, ErrorRow or RankingRow
+        E.g. from `error_rows` or `ranking_rows` (rows with a ``to_dict`` are written by it).
     digits : int
         Significant digits of floats.
 
@@ -398,6 +511,7 @@ def markdown_table(rows: list[dict], digits: int = 3) -> str:
     str
         The header, the separator and one line a row, each ending with a newline.
     """
+    rows = [row.to_dict() if hasattr(row, "to_dict") else row for row in rows]
     columns = list(dict.fromkeys(key for row in rows for key in row))
 
     def cell(value) -> str:
