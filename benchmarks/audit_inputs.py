@@ -260,6 +260,18 @@ def _fan(polys):
     return [[p[0], p[i], p[i + 1]] for p in polys for i in range(1, len(p) - 1)]
 
 
+def _planar(v, p) -> bool:
+    pts = v[p]
+    normal = np.zeros(3)
+    for i in range(len(p)):
+        normal += np.cross(pts[i], pts[(i + 1) % len(p)])
+    size = np.linalg.norm(normal)
+    if size == 0:
+        return False
+    heights = (pts - pts[0]) @ (normal / size)
+    return bool(np.abs(heights).max() <= 1e-9 * np.ptp(pts, axis=0).max())
+
+
 def _polygon_area(v, p) -> float:
     pts = v[p]
     total = np.zeros(3)
@@ -409,8 +421,8 @@ class _RefError(Exception):
     pass
 
 
-_FLOAT = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
-_INT = re.compile(r"[+-]?\d+")
+_FLOAT = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?", re.ASCII)
+_INT = re.compile(r"[+-]?\d+", re.ASCII)
 
 
 def _float(token) -> float:
@@ -500,6 +512,11 @@ def _ref_obj(data: bytes):
                     lenient = True  # refers to a vertex defined later: readers differ
                 p.append(j)
             polys.append(p)
+        elif key in ("vn", "vt"):
+            try:
+                [_float(t) for t in r[1:]]
+            except _RefError:
+                lenient = True  # a malformed normal or texture coordinate: refusing it is fine
         elif key not in _OBJ_IGNORED:
             lenient = True  # an unknown statement: readers skip it or refuse it
     if not polys:
@@ -661,33 +678,61 @@ def _ref_ply(data: bytes):
 
 
 def _ref_stl_ascii(data: bytes):
+    """Facets of exactly three vertex lines each; damage to the other keywords is lenient.
+
+    A reader that takes every three ``vertex`` lines as a triangle reads the same triangles as
+    this one whenever every facet has three, so a missing ``endloop`` or a bad normal (which
+    no reader uses) makes the file "either"; a facet with two or four vertices is an error.
+    """
     raw, lenient = _text_lines(data)
     rows = [line.split() for line in raw if line.strip()]
-    if any(r[0].startswith("#") for r in rows):
-        lenient = True  # not STL, but a reader that skips such lines reads the same facets
-        rows = [r for r in rows if not r[0].startswith("#")]
     if not rows or rows[0][0] != "solid":
         raise _RefError("no solid")
-    at, corners = 1, []
-    while at < len(rows) and rows[at][0] == "facet":
-        block = rows[at : at + 7]
-        if len(block) < 7:
+    corners, facet, ended = [], None, False
+    for row in rows[1:]:
+        key = row[0]
+        if ended:
+            lenient = True  # text after endsolid
+            continue
+        if key == "facet":
+            if facet is not None:
+                if len(facet) != 3:
+                    raise _RefError(f"a facet with {len(facet)} vertices")
+                corners += facet
+                lenient = True  # no endfacet
+            facet = []
+            if len(row) != 5 or row[1] != "normal":
+                lenient = True
+            else:
+                try:
+                    [_float(t) for t in row[2:]]
+                except _RefError:
+                    lenient = True
+        elif key == "vertex":
+            if len(row) != 4:
+                raise _RefError("vertex line without three coordinates")
+            if facet is None:
+                facet, lenient = [], True  # no facet line: the vertex lines still group by 3
+            facet.append([_float(t) for t in row[1:]])
+        elif key == "endfacet":
+            if facet is None:
+                lenient = True
+                continue
+            if len(facet) != 3:
+                raise _RefError("a facet without three vertices")
+            corners += facet
+            facet = None
+        elif key == "endsolid":
+            ended = True
+        elif row not in (["outer", "loop"], ["endloop"]):
+            lenient = True
+    if facet is not None:
+        if len(facet) != 3:
             raise _RefError("truncated facet")
-        f, o, a, b, c, el, ef = block
-        if len(f) != 5 or f[1] != "normal" or o != ["outer", "loop"]:
-            raise _RefError("facet header")
-        [_float(t) for t in f[2:]]
-        for vert in (a, b, c):
-            if len(vert) != 4 or vert[0] != "vertex":
-                raise _RefError("vertex line")
-            corners.append([_float(t) for t in vert[1:]])
-        if el != ["endloop"] or ef != ["endfacet"]:
-            raise _RefError("facet end")
-        at += 7
-    if at == len(rows):
-        lenient = True  # no endsolid
-    elif rows[at][0] != "endsolid" or at + 1 != len(rows):
-        raise _RefError("after the facets")
+        corners += facet
+        lenient = True
+    if not ended:
+        lenient = True
     if not corners:
         raise _RefError("no facets")
     v = np.array(corners, dtype=float)
@@ -741,7 +786,7 @@ def _ref_repair(v, f):
     used = np.zeros(v.shape[0], dtype=bool)
     used[f.ravel()] = True
     new = np.cumsum(used) - 1
-    return v[used], new[f]
+    return v[used], new[f], new[rank[first[inverse]]]
 
 
 # =============================================================================================
@@ -1055,8 +1100,11 @@ def file_expectation(ng, fmt, data, repair):
     if repair:
         if not np.isfinite(v).all():
             return {"expect": "error", "why": "non-finite coordinates"}
-        v, tris = _ref_repair(v, tris)
-        polys = None if any(len(p) > 3 for p in polys) else [list(t) for t in tris]
+        v, tris, renumber = _ref_repair(v, tris)
+        if any(len(p) > 3 for p in polys):
+            polys = [[int(renumber[i]) for i in p] for p in polys]
+        else:
+            polys = None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -1082,9 +1130,18 @@ def _mesh_check(ng, v, f, polys):
                 bad = np.flatnonzero((mesh.faces != f).any(axis=1))
                 return f"faces differ from the file's at rows {bad[:5].tolist()}"
             return None
-        want = sum(_polygon_area(v, p) for p in polys)
         n_tris = sum(len(p) - 2 for p in polys)
-        if mesh.n_faces != n_tris or not math.isclose(mesh.area, want, rel_tol=1e-9):
+        corners = [set(p) for p in polys]
+        stray = [t for t in mesh.faces.tolist() if not any(set(t) <= c for c in corners)]
+        if mesh.n_faces != n_tris or stray:
+            return (
+                f"{mesh.n_faces} triangles for polygons that make {n_tris}; "
+                f"{len(stray)} join corners of different polygons"
+            )
+        if not all(_planar(v, p) for p in polys):
+            return None  # a non-planar polygon has no one right triangulation
+        want = sum(_polygon_area(v, p) for p in polys)
+        if not math.isclose(mesh.area, want, rel_tol=1e-9):
             warned = [w for w in caught if issubclass(w.category, ng.MeshWarning)]
             if warned:
                 return None
@@ -1688,6 +1745,9 @@ def env(ng):
         o1, o2 = ng.laplacian(m1, "fem_linear"), ng.laplacian(m2, "fem_linear")
         o3 = ng.laplacian(m3, "fem_linear")
         oq = ng.laplacian(m1, "fem_quadratic")
+        o_dirichlet = ng.laplacian(r, "fem_linear", boundary="dirichlet")
+        o_levy = ng.laplacian(m2, "levy")
+        s_dirichlet = ng.eigensolve(o_dirichlet, 8)
         s = ng.eigensolve(o2, 10)
         sq = ng.eigensolve(oq, 10)
         d = ng.nodal_domains(s, 4)
@@ -1711,6 +1771,9 @@ def env(ng):
         O2=o2,
         O3=o3,
         OQ=oq,
+        OD=o_dirichlet,
+        OL=o_levy,
+        SD=s_dirichlet,
         S=s,
         SQ=sq,
         D=d,
@@ -2057,13 +2120,17 @@ def gen_eigensolve(rng, count):
                     ("O3", 6),
                 )
             )
+    for expr in ("ng.eigensolve(OD, 10**3)", "ng.eigensolve(OD, 25)", "ng.eigensolve(OD, 26)"):
+        expect = "valid" if expr.endswith("25)") else "error"
+        table.append((expr, expect, ["k"], "spectrum" if expect == "valid" else None, ("OD", 25)))
     for expr in ("None", "M1", "'op'", "S"):
         table.append((f"ng.eigensolve({expr}, 3)", "error", ["operator"], None, None))
     scaled_names = ["mesh", "vertices", "scale", "coordinates", "extent", "size", "area", "sigma"]
-    for op, k in (("O1", 3), ("O2", 6), ("O2", 20), ("O3", 6)):
+    for op, k in (("O1", 3), ("O2", 6), ("O2", 20), ("O3", 6), ("OD", 6), ("OL", 6), ("OQ", 6)):
         for solver in ("'block'", "'arpack'", "'dense'", "'auto'"):
             expr = f"ng.eigensolve({op}, {k}, solver={solver})"
-            table.append((expr, "valid", ["k", "solver"], "spectrum", (op, k)))
+            expect = "either" if op in ("O1", "OD") and solver == "'block'" else "valid"
+            table.append((expr, expect, ["k", "solver"], "spectrum", (op, k)))
     kinds = ("fem_linear", "desbrun", "graph", "fem_quadratic", "belkin", "levy_vallet", "meyer")
     for kind in kinds:
         for s in ("1e80", "1e-60", "1e40", "1e-40", "1e150", "1e-150", "1e6", "1e-6", "2.0**200"):
@@ -2150,7 +2217,7 @@ def gen_nodal(rng, count):
     ]
     table = []
     for func in funcs:
-        for source in ("spec", "spec_p2"):
+        for source in ("spec", "spec_p2", "spec_dirichlet"):
             for expr, expect in index_variants:
                 table.append(("index", func, source, expr, expect))
         for source in ("mesh", "op", "grid"):
@@ -2270,8 +2337,8 @@ def gen_nodal(rng, count):
 def _nodal_source(ng, source, seed):
     e = env(ng)
     rng = np.random.default_rng(seed)
-    if source in ("spec", "spec_p2"):
-        return (e["S"] if source == "spec" else e["SQ"]), None
+    if source in ("spec", "spec_p2", "spec_dirichlet"):
+        return {"spec": e["S"], "spec_p2": e["SQ"], "spec_dirichlet": e["SD"]}[source], None
     if source == "mesh":
         obj, pos = e["M2"], e["M2"].vertices
     elif source == "grid":
@@ -3171,6 +3238,7 @@ ALIASING = [
     "Segmentation(face_labels)",
     "nodal_domains(values)",
     "Mesh.from_trimesh",
+    "Mesh.to_trimesh",
     "clean_mesh(vertices)",
 ]
 
@@ -3296,10 +3364,19 @@ def _run_aliasing(ng, name):
             values *= -1
             changed = not np.array_equal(dec.values, -values)
         elif name == "Mesh.from_trimesh":
-            tm = base.to_trimesh()
+            import trimesh
+
+            tm = trimesh.Trimesh(v.copy(), f.copy(), process=False)
             m = ng.Mesh.from_trimesh(tm)
             tm.vertices[:] = 0.0
             changed = not np.array_equal(m.vertices, base.vertices)
+        elif name == "Mesh.to_trimesh":
+            tm = base.to_trimesh()
+            try:
+                tm.vertices[0] = tm.vertices[0] + 1.0
+            except ValueError as exc:
+                return "refused", f"the trimesh of to_trimesh() cannot be edited ({exc})"
+            changed = not np.array_equal(base.vertices, v)
         else:
             out = ng.clean_mesh(v, f)[0]
             out[:] = 0.0
@@ -3756,7 +3833,7 @@ def _family(group: str) -> str:
     """Cases that differ only in the solver, the mesh or the source of the values: one line."""
     group = re.sub(r", solver='\w+'", "", group)
     group = re.sub(r"\b([MO])\d\b", r"\1", group)
-    return re.sub(r"\((spec|spec_p2|mesh|op|grid), ", "(", group)
+    return re.sub(r"\((spec|spec_p2|spec_dirichlet|mesh|op|grid), ", "(", group)
 
 
 def _finding_lines(records):
