@@ -1783,7 +1783,7 @@ def env(ng):
         B=b,
         Wt=np.array(m2.face_areas),
         F=functions,
-        R_=ng.studies.robustness,
+        R_=ng if hasattr(ng, "add_noise") else ng.studies.robustness,
         P_=ng.studies.psb,
         N_=ng.studies.nodal_counts,
     )
@@ -2743,11 +2743,11 @@ def gen_metrics(rng, count):
             "role": role,
         }
         if func == "cut_discrepancy_scaled":
-            summary = f"ng.cut_discrepancy(mesh scaled by {weights}, A, B)"
+            summary = f"ng.cut_discrepancy(A, B, mesh=M2 scaled by {weights})"
         else:
             w = "" if weights == "None" else f", weights={weights}"
-            mesh = "M2, " if func == "cut_discrepancy" else ""
-            summary = f"ng.{func}({mesh}{first}, {second}{w})"
+            mesh = ", mesh=M2" if func in ("cut_discrepancy", "segmentation_errors") else ""
+            summary = f"ng.{func}({first}, {second}{mesh}{w})"
         cases.append((f"metrics: {summary}", summary, "metric", params, 30.0))
     return cases
 
@@ -2788,8 +2788,8 @@ def run_metric(ng, judge, params, work):
     func = params["func"]
     if func == "cut_discrepancy_scaled":
         s = value(params["weights"])
-        call = lambda: ng.cut_discrepancy(_scaled_mesh(ng, e["M2"], s), e["A"], e["B"])  # noqa: E731
-        ref = ng.cut_discrepancy(e["M2"], e["A"], e["B"])
+        call = lambda: ng.cut_discrepancy(e["A"], e["B"], mesh=_scaled_mesh(ng, e["M2"], s))  # noqa: E731
+        ref = ng.cut_discrepancy(e["A"], e["B"], mesh=e["M2"])
 
         def check(result, caught):
             if not math.isclose(result, ref, rel_tol=1e-9):
@@ -2808,9 +2808,9 @@ def run_metric(ng, judge, params, work):
     }
     call_names = names_of[role]
     if func == "cut_discrepancy":
-        call = lambda: ng.cut_discrepancy(e["M2"], first, second)  # noqa: E731
+        call = lambda: ng.cut_discrepancy(first, second, mesh=e["M2"])  # noqa: E731
     elif func == "segmentation_errors":
-        call = lambda: ng.segmentation_errors(first, second, e["M2"], weights=weights)  # noqa: E731
+        call = lambda: ng.segmentation_errors(first, second, mesh=e["M2"], weights=weights)  # noqa: E731
     else:
         call = lambda: getattr(ng, func)(first, second, weights=weights)  # noqa: E731
     a, b = _as_names(first), _as_names(second)
@@ -2835,8 +2835,10 @@ def run_metric(ng, judge, params, work):
             got, want = list(result), [gce, lce]
         elif func == "cut_discrepancy":
             got = [result]
-            want = [ng.cut_discrepancy(e["M2"], a, b)]
+            want = [ng.cut_discrepancy(a, b, mesh=e["M2"])]
         else:
+            if hasattr(result, "to_dict"):
+                result = result.to_dict()
             if not isinstance(result, dict):
                 return f"returned {type(result).__name__}, not a dict"
             expected = {"rand_index": 1.0 - ri, "gce": gce, "lce": lce}
@@ -2873,7 +2875,7 @@ def gen_render(rng, count):
             ["view"],
             None,
         ),
-        ("ng.render_functions(M2, F, W / 'new' / 'f.png', view=None)", "error", ["view"], None),
+        ("ng.render_functions(M2, F, W / 'f.png', view=None)", "either", ["view"], png),
         (
             "ng.render_functions(M2, F, W / 'new' / 'f.png', view=(1e300, 0))",
             "either",
