@@ -2774,8 +2774,10 @@ def _brute(a, b, w):
     ri = float((pair * agree).sum() / pair.sum()) if pair.sum() > 0 else 1.0
     size_a = same_a @ w
     size_b = same_b @ w
-    e12 = ((same_a & ~same_b) @ w) / size_a
-    e21 = ((same_b & ~same_a) @ w) / size_b
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # A face of weight 0 in a segment of weight 0 adds 0 * E, whatever E is.
+        e12 = np.where(w > 0, ((same_a & ~same_b) @ w) / size_a, 0.0)
+        e21 = np.where(w > 0, ((same_b & ~same_a) @ w) / size_b, 0.0)
     total = w.sum()
     gce = float(min(w @ e12, w @ e21) / total)
     lce = float(w @ np.minimum(e12, e21) / total)
@@ -3037,7 +3039,7 @@ def gen_studies(rng, count):
         ("R_.simplify(M3, n_vertices=np.int8(3))", "error", ["n_vertices"], None),
         ("R_.match_labels(A, B, weights=-Wt)", "error", ["weights"], None),
         ("R_.match_labels(A, B, weights=Wt * nan)", "error", ["weights"], None),
-        ("R_.match_labels(A, B[:-1])", "error", ["labels", "reference"], None),
+        ("R_.match_labels(A, B[:-1])", "error", ["first", "second", "labels"], None),
         ("R_.match_labels(A + 0.5, B)", "error", ["reference", "labels"], None),
         ("R_.match_labels(A, B, weights=Wt * 1e200)", "valid", [], None),
         ("R_.transfer_face_labels(M2, A, M3)", "valid", [], None),
@@ -3078,7 +3080,7 @@ def gen_studies(rng, count):
         ("P_.read_segmentation(W / 'big_int.seg')", "error", ["big_int.seg"], None),
         ("P_.read_segmentation(W / 'two_columns.seg')", "error", ["two_columns.seg"], None),
         ("P_.read_segmentation(W / 'missing.seg')", "error", ["missing.seg"], None),
-        ("P_.read_segmentation(W)", "error", ["path"], None),
+        ("P_.read_segmentation(W)", "error", ["path", "nodalgraph-audit"], None),
         ("P_.read_segmentation(None)", "error", ["path"], None),
         ("N_.closed_model('nope')", "error", ["nope", "name"], None),
         (
