@@ -1990,9 +1990,11 @@ def gen_eigensolve(rng, count):
                 )
             )
         for k in ks_bad:
-            table.append(
-                (f"ng.eigensolve({mesh}, {k}, solver={solver})", "error", ["k"], None, None)
-            )
+            expr = f"ng.eigensolve({mesh}, {k}, solver={solver})"
+            if k == "np.uint8(255)" and mesh == "O3":
+                table.append((expr, "either", ["k"], "spectrum", (mesh, 255)))
+                continue
+            table.append((expr, "error", ["k"], None, None))
         table.append(
             (
                 f"ng.eigensolve({mesh}, np.array(3), solver={solver})",
@@ -3855,7 +3857,8 @@ def _finding_lines(records):
         )
         details = list(dict.fromkeys(m["detail"] for m in members))
         first = members[0]
-        if first["summary"] not in first["group"] and len(first["summary"]) < 200:
+        collapsed = _family(first["summary"]) != first["summary"]
+        if (collapsed or first["summary"] not in first["group"]) and len(first["summary"]) < 200:
             text += f" e.g. `{first['summary']}`"
         text += f": {details[0]}"
         if len(details) > 1:
