@@ -9,17 +9,18 @@ mesh: real nodal patterns, whose nodal lines cross n times as many edges on the 
 Timed per eigenfunction (median over the runs of the mean over the 50 functions):
 
 - ``nodal_set``: `ng.nodal_set` (crossings, segments, lengths; polylines are lazy, not timed).
-- ``nodal_domains``: `ng.nodal_domains` (the nodal set too, labels, exact areas, boundary
-  lengths and loops, adjacency).
+- ``nodal_domains``: `ng.nodal_domains` (the nodal set too, labels, exact areas and centroids,
+  extremes, boundary lengths and loops, Euler characteristics, adjacency and point contacts).
 - the peer, in the same run: the usual face-level labelling, as trimesh does it: the sign of
   each face (the mean of its corner values), then the connected components of the same-sign
   face adjacency (`trimesh.graph.connected_components`, scipy engine). It rounds domains to
   whole faces and gives neither areas nor nodal lines; its face adjacency is built once per
   mesh, outside the timing, as our topology is.
 
-The per-mesh set-up (topology and patches, once per mesh, shared by all functions) is reported
-separately. Peak memory: tracemalloc's peak during one `nodal_domains` call (NumPy reports its
-allocations to tracemalloc), on top of what the mesh and its topology hold.
+The first call on each mesh, which pays the per-mesh set-up (topology and vertex patches, once
+per mesh, shared by all functions), is reported separately ("first call s"). Peak memory:
+tracemalloc's peak during one `nodal_domains` call (NumPy reports its allocations to
+tracemalloc), on top of what the mesh and its topology hold.
 """
 
 from __future__ import annotations
@@ -38,10 +39,18 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 import nodalgraph as ng  # noqa: E402
-from nodalgraph.nodal import _topology  # noqa: E402
 from nodalgraph.refine import lattice_nodes, local_lattice  # noqa: E402
 
-BUNNY = Path(__file__).resolve().parents[2] / "shared" / "data" / "models" / "closed" / "bunny.off"
+
+def _shared_root() -> Path:
+    """NODALGRAPH_SHARED, else ../shared beside the checkout, else /work/shared (as the tests)."""
+    if "NODALGRAPH_SHARED" in os.environ:
+        return Path(os.environ["NODALGRAPH_SHARED"])
+    beside = Path(__file__).resolve().parents[2] / "shared"
+    return beside if beside.exists() else Path("/work/shared")
+
+
+BUNNY = _shared_root() / "data" / "models" / "closed" / "bunny.off"
 
 
 def _interpolator(base: ng.Mesh, n: int):
@@ -61,7 +70,7 @@ def _interpolator(base: ng.Mesh, n: int):
 def _peer(trimesh_mesh, adjacency):
     import trimesh
 
-    def label(_mesh, values):
+    def label(_mesh, *, values):
         face_sign = np.sign(values[trimesh_mesh.faces].sum(axis=1))
         keep = face_sign[adjacency[:, 0]] == face_sign[adjacency[:, 1]]
         components = trimesh.graph.connected_components(
@@ -89,7 +98,7 @@ def main(argv=None) -> int:
         f"{args.runs} runs; OMP/OpenBLAS threads {os.environ['OPENBLAS_NUM_THREADS']}"
     )
     header = (
-        f"{'faces':>9} {'vertices':>9} {'setup s':>8} {'crossed':>8} "
+        f"{'faces':>9} {'vertices':>9} {'first call s':>12} {'crossed':>8} "
         f"{'nodal_set ms':>13} {'nodal_domains ms':>17} {'peer ms':>9} "
         f"{'domains ms/1M faces':>20} {'peak MB':>8}"
     )
@@ -98,8 +107,10 @@ def main(argv=None) -> int:
         mesh = ng.subdivide(base, n)
         interpolate = _interpolator(base, n)
         functions = [interpolate(eigenfunctions[:, j]) for j in range(args.functions)]
+        # The first call pays the per-mesh set-up (the mesh's topology and the vertex patches,
+        # shared by every later function on the mesh).
         started = time.perf_counter()
-        _topology(mesh)
+        ng.nodal_domains(mesh, values=functions[0])
         setup = time.perf_counter() - started
         trimesh_mesh = mesh.to_trimesh()
         peer = _peer(trimesh_mesh, np.asarray(trimesh_mesh.face_adjacency))
@@ -108,17 +119,17 @@ def main(argv=None) -> int:
             for call, times in calls:
                 started = time.perf_counter()
                 for values in functions:
-                    call(mesh, values)
+                    call(mesh, values=values)
                 times.append((time.perf_counter() - started) / len(functions))
-        crossed = np.mean([ng.nodal_set(mesh, f).segments.shape[0] for f in functions])
+        crossed = np.mean([ng.nodal_set(mesh, values=f).segments.shape[0] for f in functions])
         tracemalloc.start()
-        ng.nodal_domains(mesh, functions[-1])
+        ng.nodal_domains(mesh, values=functions[-1])
         peak = tracemalloc.get_traced_memory()[1] / 2**20
         tracemalloc.stop()
         set_times, domain_times, peer_times = (times for _, times in calls)
         domains_ms = 1e3 * np.median(domain_times)
         print(
-            f"{mesh.n_faces:>9} {mesh.n_vertices:>9} {setup:>8.2f} {crossed:>8.0f} "
+            f"{mesh.n_faces:>9} {mesh.n_vertices:>9} {setup:>12.2f} {crossed:>8.0f} "
             f"{1e3 * np.median(set_times):>13.1f} {domains_ms:>17.1f} "
             f"{1e3 * np.median(peer_times):>9.1f} {domains_ms * 1e6 / mesh.n_faces:>20.1f} "
             f"{peak:>8.1f}",

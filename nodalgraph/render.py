@@ -369,7 +369,7 @@ def render_functions(
             values = values / limit
         segments = faces = None
         if nodal_lines and values.any():  # a zero function has no nodal lines to draw
-            nodal = nodal_set(mesh, values)
+            nodal = nodal_set(mesh, values=values)
             segments, faces = nodal.points[nodal.segments], nodal.segment_faces
         _draw(ax, mesh, _function_rgba(mesh, values, cmap, 1.0), view, segments, faces)
         if titles is not None:

@@ -22,19 +22,12 @@ from scipy.sparse.csgraph import connected_components
 
 from .eigen import Spectrum
 from .mesh import Mesh
-from .nodal import (
-    NodalDecomposition,
-    NodalError,
-    _nodal_pieces,
-    _node_positions,
-    _topology,
-    nodal_domains,
-)
+from .nodal import NodalDecomposition, NodalError, nodal_domains
 
 __all__ = [
     "CutMesh",
-    "as_segmentation",
     "Segmentation",
+    "as_segmentation",
     "compose_segmentation",
     "cut_along_nodal_lines",
     "nodal_segmentation",
@@ -81,16 +74,29 @@ class Segmentation:
                 f"Segmentation: mesh must be a nodalgraph.Mesh, got {type(self.mesh).__name__}"
             )
         labels = _check_labels(self.mesh, self.face_labels, "Segmentation")
+        labels.setflags(write=False)
         object.__setattr__(self, "face_labels", labels)
         if self.signs is not None:
-            signs = np.asarray(self.signs)
+            signs = np.ma.getdata(self.signs) if np.ma.isMaskedArray(self.signs) else self.signs
+            signs = np.asarray(signs)
             n_segments = int(labels.max()) + 1 if labels.size else 0
-            if signs.ndim != 1 or signs.size < n_segments or not np.isin(signs, (-1, 0, 1)).all():
+            if (
+                signs.ndim != 1
+                or signs.dtype.kind not in "biuf"
+                or signs.size < n_segments
+                or not np.isin(signs, (-1, 0, 1)).all()
+            ):
                 raise NodalError(
                     f"Segmentation: signs must be -1, 0 or +1, one a segment ({n_segments} "
                     f"segments), got shape {signs.shape}; pass signs=None for unsigned segments"
                 )
-            object.__setattr__(self, "signs", signs.astype(np.int8))
+            signs = signs.astype(np.int8)
+            signs.setflags(write=False)
+            object.__setattr__(self, "signs", signs)
+        if not isinstance(self.description, str):
+            raise NodalError(
+                f"Segmentation: description must be a str, got {type(self.description).__name__}"
+            )
 
     @property
     def n_segments(self) -> int:
@@ -98,18 +104,34 @@ class Segmentation:
 
     @property
     def segment_areas(self) -> np.ndarray:
-        """Total face area of each segment, shape (n_segments,)."""
+        """Total face area of each segment, shape (n_segments,), read-only."""
         keep = self.face_labels >= 0
-        return np.bincount(
+        areas = np.bincount(
             self.face_labels[keep], weights=self.mesh.face_areas[keep], minlength=self.n_segments
         )
+        areas.setflags(write=False)
+        return areas
 
     def __repr__(self) -> str:
         return f"Segmentation({self.description!r}, n_segments={self.n_segments})"
 
 
 def _check_labels(mesh: Mesh, labels, what: str) -> np.ndarray:
-    labels = np.asarray(labels)
+    if np.ma.isMaskedArray(labels):
+        masked = np.flatnonzero(np.ma.getmaskarray(labels))
+        if masked.size:
+            raise NodalError(
+                f"{what}: face labels are a masked array with {masked.size} masked entries; "
+                "give every face a label (-1 for a face in no segment)"
+            )
+        labels = np.ma.getdata(labels)
+    try:
+        labels = np.asarray(labels)
+    except (TypeError, ValueError):
+        raise NodalError(
+            f"{what}: face labels must be integers of shape ({mesh.n_faces},), got "
+            f"{type(labels).__name__}"
+        ) from None
     if labels.shape != (mesh.n_faces,) or not np.issubdtype(labels.dtype, np.integer):
         raise NodalError(
             f"{what}: face labels must be integers of shape ({mesh.n_faces},), got "
@@ -117,19 +139,22 @@ def _check_labels(mesh: Mesh, labels, what: str) -> np.ndarray:
         )
     if labels.size and labels.min() < -1:
         raise NodalError(f"{what}: face labels must be >= -1, got {labels.min()}")
+    if labels.size and labels.max() > np.iinfo(np.int64).max - 1:
+        raise NodalError(f"{what}: face labels must fit in int64, got {labels.max()}")
     return labels.astype(np.int64)
 
 
-def nodal_segmentation(source, which=None) -> Segmentation:
+def nodal_segmentation(source, index=None, *, values=None) -> Segmentation:
     """The segmentation of the input mesh into the nodal domains of one function.
 
     Parameters
     ----------
     source : NodalDecomposition, Spectrum, Operator or Mesh
-        A decomposition, or what `nodal_domains` accepts.
-    which : int or array_like, optional
-        The eigenfunction index (1-based, as in `nodal_domains`) or the function's values; not
-        used with a decomposition.
+        A decomposition (alone), or what `nodal_domains` accepts.
+    index : int, optional
+        With a spectrum: the 1-based eigenfunction index, as in `nodal_domains`.
+    values : array_like, keyword-only
+        With an operator or a mesh: the function's values, as in `nodal_domains`.
 
     Returns
     -------
@@ -139,16 +164,26 @@ def nodal_segmentation(source, which=None) -> Segmentation:
     Raises
     ------
     NodalError
-        Bad index or values (see `nodal_domains`).
+        An `index` or `values` given with a decomposition; otherwise as `nodal_domains`.
     """
-    decomposition = source if isinstance(source, NodalDecomposition) else None
-    if decomposition is None:
-        decomposition = nodal_domains(source, which)
+    if isinstance(source, NodalDecomposition):
+        if index is not None or values is not None:
+            raise NodalError(
+                "nodal_segmentation: a NodalDecomposition takes neither index nor values (it "
+                "already is the decomposition of one function)"
+            )
+        decomposition = source
+    else:
+        try:
+            decomposition = nodal_domains(source, index, values=values)
+        except NodalError as exc:  # the same checks; the message names the function called
+            text = str(exc).replace("nodal_domains: ", "nodal_segmentation: ", 1)
+            raise NodalError(text) from None
     what = f"eigenfunction {decomposition.index}" if decomposition.index is not None else "function"
     return Segmentation(
         mesh=decomposition.mesh,
-        face_labels=np.asarray(decomposition.face_labels, dtype=np.int64),
-        signs=np.asarray(decomposition.signs, dtype=np.int8),
+        face_labels=decomposition.face_labels,
+        signs=decomposition.signs,
         description=f"nodal domains of {what}",
     )
 
@@ -158,8 +193,7 @@ def _face_components(mesh: Mesh, labels: np.ndarray) -> np.ndarray:
 
     Components are numbered by their lowest face index.
     """
-    topo = _topology(mesh)
-    pairs = topo.edge_faces[(topo.edge_faces >= 0).all(axis=1)]
+    pairs = _face_pairs(mesh)
     joined = (labels[pairs[:, 0]] == labels[pairs[:, 1]]) & (labels[pairs[:, 0]] >= 0)
     a, b = pairs[joined, 0], pairs[joined, 1]
     n = mesh.n_faces
@@ -170,6 +204,14 @@ def _face_components(mesh: Mesh, labels: np.ndarray) -> np.ndarray:
     used[components[keep]] = True
     compact = np.cumsum(used) - 1
     return np.where(keep, compact[components], -1)
+
+
+def _face_pairs(mesh: Mesh) -> np.ndarray:
+    """The pairs of faces that share an edge, shape (n_interior_edges, 2)."""
+    sides = mesh.face_edges.ravel()
+    order = np.argsort(sides, kind="stable")
+    same = sides[order[1:]] == sides[order[:-1]]
+    return np.stack([order[:-1][same] // 3, order[1:][same] // 3], axis=1)
 
 
 def compose_segmentation(
@@ -187,12 +229,12 @@ def compose_segmentation(
     Parameters
     ----------
     spectrum : Spectrum
-    picks : sequence of (i, k)
-        Eigenfunction index ``i`` (1-based, as in `nodal_domains`) and, with ``by="domain"``,
-        the domain number ``k`` of that eigenfunction, or, with ``by="face"``, a face ``k`` of
-        the input mesh: the pick is then the domain of eigenfunction ``i`` that covers it.
-        Segment j is pick j; later picks are painted over earlier ones where they overlap. No
-        picks leave the whole mesh to `rest`.
+    picks : sequence of (index, domain) or (index, face), or an integer array of shape (n, 2)
+        The 1-based eigenfunction ``index`` (as in `nodal_domains`) and, with ``by="domain"``,
+        the 0-based ``domain`` of that eigenfunction, or, with ``by="face"``, a face of the
+        input mesh: the pick is then the domain of that eigenfunction that covers it. Segment j
+        is pick j; later picks are painted over earlier ones where they overlap. No picks leave
+        the whole mesh to `rest`.
     by : {"domain", "face"}
     rest : {"components", "single", "none"}
         The faces no pick covers: one segment per connected component of them, one segment for
@@ -207,39 +249,47 @@ def compose_segmentation(
     Raises
     ------
     NodalError
-        Picks that are not a sequence, a bad pick (index outside 1..k, domain or face out of
-        range, a face in the nodal set), an unknown `by` or `rest`.
+        `spectrum` not a Spectrum, `picks` not a sequence of pairs, a bad pick (an index that is
+        not an integer in 1..k, a domain or face that is not an integer in range, a face in the
+        nodal set), an unknown `by` or `rest`.
     """
+    where = "compose_segmentation"
     if not isinstance(spectrum, Spectrum):
-        raise NodalError(f"compose_segmentation: spectrum must be a Spectrum, got {type(spectrum)}")
-    if by not in ("domain", "face"):
-        raise NodalError(f"compose_segmentation: by must be 'domain' or 'face', got {by!r}")
-    if rest not in ("components", "single", "none"):
-        raise NodalError(
-            f"compose_segmentation: rest must be 'components', 'single' or 'none', got {rest!r}"
-        )
+        raise NodalError(f"{where}: spectrum must be a Spectrum, got {type(spectrum).__name__}")
+    if not isinstance(by, str) or by not in ("domain", "face"):
+        raise NodalError(f"{where}: by must be 'domain' or 'face', got {by!r}")
+    if not isinstance(rest, str) or rest not in ("components", "single", "none"):
+        raise NodalError(f"{where}: rest must be 'components', 'single' or 'none', got {rest!r}")
+    if isinstance(picks, np.ndarray) and picks.ndim == 2 and picks.shape[1] == 2:
+        picks = list(map(tuple, picks))
     if isinstance(picks, (str, bytes)) or not isinstance(picks, Sequence):
+        shown = repr(picks) if len(repr(picks)) <= 60 else type(picks).__name__
         raise NodalError(
-            "compose_segmentation: picks must be a sequence of pairs (i, "
-            f"{by}), e.g. [(8, 0), (5, 2)], got {picks!r}"
+            f"{where}: picks must be a sequence of pairs (index, {by}), e.g. [(8, 0), (5, 2)], "
+            f"got {shown}"
         )
     mesh = spectrum.operator.mesh
     labels = np.full(mesh.n_faces, -1, dtype=np.int64)
     signs = []
+    resolved = []
     decompositions: dict[int, NodalDecomposition] = {}
     for j, pick in enumerate(picks):
+        if isinstance(pick, (str, bytes)):
+            pick = None  # a two-letter string would unpack into a pair
         try:
-            i, k = pick
+            index, target = pick
         except (TypeError, ValueError):
             raise NodalError(
-                f"compose_segmentation: pick {j} must be a pair (i, {by}), got {pick!r}"
+                f"{where}: pick {j} must be a pair (index, {by}), got {pick!r}"
             ) from None
-        if i not in decompositions:
-            decompositions[i] = nodal_domains(spectrum, i)
-        decomposition = decompositions[i]
-        domain = _picked_domain(decomposition, k, by, j)
+        index = _pick_index(spectrum, index, j)
+        if index not in decompositions:
+            decompositions[index] = nodal_domains(spectrum, index)
+        decomposition = decompositions[index]
+        domain = _picked_domain(decomposition, target, by, j)
         labels[decomposition.face_labels == domain] = j
         signs.append(int(decomposition.signs[domain]))
+        resolved.append((index, int(target)))
     n_picks = len(signs)
     uncovered = labels < 0
     if rest == "single" and uncovered.any():
@@ -253,32 +303,52 @@ def compose_segmentation(
     offset = 1 if present[0] == -1 else 0
     face_labels = compact.astype(np.int64) - offset
     segment_signs = np.asarray(signs, dtype=np.int8)[present[offset:]]
-    text = ", ".join(f"{i}:{k}" for i, k in picks)
+    text = ", ".join(f"{i}:{k}" for i, k in resolved)
     return Segmentation(mesh, face_labels, segment_signs, f"composed from ({text}) by {by}")
 
 
-def _picked_domain(decomposition: NodalDecomposition, k, by: str, j: int) -> int:
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
-        raise NodalError(f"compose_segmentation: pick {j}: the {by} must be an integer, got {k!r}")
+def _is_integer(value) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def _pick_index(spectrum: Spectrum, index, j: int) -> int:
+    if not _is_integer(index):
+        raise NodalError(
+            f"compose_segmentation: pick {j}: the index must be an integer, the 1-based "
+            f"eigenfunction index, got {index!r}"
+        )
+    if not 1 <= index <= spectrum.k:
+        raise NodalError(
+            f"compose_segmentation: pick {j}: index={int(index)} is outside 1..{spectrum.k} "
+            f"(eigenfunction indices count from 1; the spectrum holds k={spectrum.k})"
+        )
+    return int(index)
+
+
+def _picked_domain(decomposition: NodalDecomposition, target, by: str, j: int) -> int:
+    if not _is_integer(target):
+        raise NodalError(
+            f"compose_segmentation: pick {j}: the {by} must be an integer, got {target!r}"
+        )
     if by == "face":
-        if not 0 <= k < decomposition.mesh.n_faces:
+        if not 0 <= target < decomposition.mesh.n_faces:
             raise NodalError(
-                f"compose_segmentation: pick {j}: face {k} is outside "
+                f"compose_segmentation: pick {j}: face {target} is outside "
                 f"0..{decomposition.mesh.n_faces - 1}"
             )
-        domain = int(decomposition.face_labels[k])
+        domain = int(decomposition.face_labels[target])
         if domain < 0:
             raise NodalError(
-                f"compose_segmentation: pick {j}: face {k} lies in the nodal set of "
+                f"compose_segmentation: pick {j}: face {target} lies in the nodal set of "
                 f"eigenfunction {decomposition.index}; pick a face inside a domain"
             )
         return domain
-    if not 0 <= k < decomposition.n_domains:
+    if not 0 <= target < decomposition.n_domains:
         raise NodalError(
             f"compose_segmentation: pick {j}: eigenfunction {decomposition.index} has "
-            f"{decomposition.n_domains} domains (0..{decomposition.n_domains - 1}), got {k}"
+            f"{decomposition.n_domains} domains (0..{decomposition.n_domains - 1}), got {target}"
         )
-    return int(k)
+    return int(target)
 
 
 def overlay_segmentations(segmentations: Sequence, *, connected: bool = True) -> Segmentation:
@@ -365,22 +435,26 @@ def _first_face_order(labels: np.ndarray) -> np.ndarray:
 class CutMesh:
     """A mesh cut along the nodal lines of a function, with exact domain labels.
 
+    Every array is read-only.
+
     Attributes
     ----------
     mesh : Mesh
         The PL mesh of the decomposition with a vertex added at every edge crossing and every
-        crossed triangle split along its zero segment (into 2 or 3 triangles); conforming.
-    face_labels : ndarray, shape (mesh.n_faces,)
+        split triangle cut along its zero segment (into 2 or 3 triangles); conforming.
+    face_labels : ndarray of int64, shape (mesh.n_faces,)
         Domain of each face (the numbering of the decomposition); every face lies in one domain,
         or in the nodal set (-1, triangles with three zero corners).
-    parent_face : ndarray, shape (mesh.n_faces,)
+    parent_face : ndarray of int64, shape (mesh.n_faces,)
         The face of the decomposition's input mesh each face lies in.
-    values : ndarray, shape (mesh.n_vertices,)
-        The function at the vertices: the input values (after snapping), 0 at the new vertices.
-    signs : ndarray, shape (n_domains,)
+    values : ndarray of float64, shape (mesh.n_vertices,)
+        The function at the vertices: the input values (0 at snapped vertices), 0 at the new
+        vertices.
+    signs : ndarray of int8, shape (n_domains,)
         Sign of each domain.
-    snapped : ndarray
-        Vertices whose value was set to 0 because a crossing lay within `SNAP_FRACTION` of them.
+    snapped : ndarray of int64
+        Vertices a crossing lay within `SNAP_FRACTION` of its edge from, moved onto them (their
+        value is 0 in `values`), sorted.
     """
 
     mesh: Mesh
@@ -405,7 +479,8 @@ def cut_along_nodal_lines(decomposition: NodalDecomposition) -> CutMesh:
     Returns
     -------
     CutMesh
-        Its domain areas equal ``decomposition.areas`` to rounding (the split is exact).
+        Its domain areas equal ``decomposition.areas`` to rounding (the split is exact) when no
+        crossing was snapped.
 
     Raises
     ------
@@ -414,99 +489,95 @@ def cut_along_nodal_lines(decomposition: NodalDecomposition) -> CutMesh:
 
     Notes
     -----
-    A crossing at fraction ``t < SNAP_FRACTION`` of an edge from one of its ends moves onto that
-    end (whose value becomes 0) so that the cut creates no sliver triangle. This can only remove
-    vertices from domains; should a snapped vertex have been the only link between two parts of a
-    domain, both parts keep that domain's number (labels refer to the input decomposition).
+    The cut is read from the decomposition: each split face (`split_faces`) is replaced by the
+    triangle of its lone corner, ``(corner j, p, q)``, and the rest, ``(p, corner j + 1,
+    corner j + 2, q)``, split along its shorter diagonal, with ``p, q`` the face's nodal points
+    (`split_points`). A crossing at fraction ``t < SNAP_FRACTION`` of an edge from one of its
+    ends moves onto that end (whose value becomes 0), so that the cut creates no sliver
+    triangle: the parts that collapse are dropped, and a part with a point on a straight side
+    is split through that point. Snapping moves area by at most `SNAP_FRACTION` of the faces
+    beside the snapped vertex; should a snapped vertex have been the only link between two parts
+    of a domain, both parts keep that domain's number (labels refer to the input decomposition).
     """
     if not isinstance(decomposition, NodalDecomposition):
         raise NodalError(
-            f"cut_along_nodal_lines: expected a NodalDecomposition, got {type(decomposition)}"
+            "cut_along_nodal_lines: decomposition must be a NodalDecomposition, got "
+            f"{type(decomposition).__name__}"
         )
     pl = decomposition.pl_mesh
-    topo = _topology(pl)
-    values = np.array(decomposition.values, dtype=np.float64)
-    labels = np.asarray(decomposition.dof_labels)
-    e0, e1 = topo.ends
-    fu, fv = values[e0], values[e1]
-    change = fu * fv < 0
-    t = np.zeros(e0.size)
-    t[change] = fu[change] / (fu[change] - fv[change])
-    near = np.concatenate([e0[change & (t < SNAP_FRACTION)], e1[change & (t > 1 - SNAP_FRACTION)]])
-    snapped = np.unique(near)
-    values[snapped] = 0.0
-    labels = np.where(values != 0, labels, -1)
-    signs = np.sign(values).astype(np.int8)
-    pieces = _nodal_pieces(topo, values, signs)
-
+    nodal = decomposition.nodal_set
     n_vertices = pl.n_vertices
-    crossing_edges = np.flatnonzero(values[e0] * values[e1] < 0)
-    new_vertex = np.full(e0.size, -1, dtype=np.int64)
-    new_vertex[crossing_edges] = n_vertices + np.arange(crossing_edges.size)
-    positions = _node_positions(topo, values, n_vertices + crossing_edges)
-    vertices = np.concatenate([pl.vertices, positions])
 
-    crossed = pieces.crossed
-    lone = pieces.lone
-    rows = np.arange(crossed.size)
-    corners = topo.faces[crossed]
-    k1, k2 = (lone + 1) % 3, (lone + 2) % 3
-    a, b, c = corners[rows, lone], corners[rows, k1], corners[rows, k2]
-    p_ab = new_vertex[topo.face_edges[crossed, lone]]
-    p_ca = new_vertex[topo.face_edges[crossed, k2]]
-    zero_b, zero_c = values[b] == 0, values[c] == 0
-    lone_label = labels[a]
-    other_label = labels[np.where(zero_b, c, b)]
-    both = ~zero_b & ~zero_c
-    # Two crossings: the lone corner's triangle and the quad beyond, split along its shorter
-    # diagonal for better triangles.
-    ab, bb, cb, pab, pca = a[both], b[both], c[both], p_ab[both], p_ca[both]
-    diag_1 = np.linalg.norm(vertices[pab] - vertices[cb], axis=1)
-    diag_2 = np.linalg.norm(vertices[bb] - vertices[pca], axis=1)
-    short_1 = (diag_1 <= diag_2)[:, None]
-    quad_1 = np.where(short_1, np.stack([pab, bb, cb], 1), np.stack([pab, bb, pca], 1))
-    quad_2 = np.where(short_1, np.stack([pab, cb, pca], 1), np.stack([bb, cb, pca], 1))
-    new_faces = [
-        np.stack([ab, pab, pca], 1),
-        quad_1,
-        quad_2,
-        np.stack([a[zero_b], b[zero_b], p_ca[zero_b]], 1),
-        np.stack([b[zero_b], c[zero_b], p_ca[zero_b]], 1),
-        np.stack([a[zero_c], p_ab[zero_c], c[zero_c]], 1),
-        np.stack([p_ab[zero_c], b[zero_c], c[zero_c]], 1),
+    # Where each nodal point goes: a zero vertex stays, a crossing near an end moves onto it,
+    # every other crossing becomes a new vertex.
+    crossing = np.flatnonzero(nodal.point_edge >= 0)
+    t = nodal.point_fractions[crossing]
+    ends = pl.edges[nodal.point_edge[crossing]]
+    near_first, near_second = t < SNAP_FRACTION, t > 1 - SNAP_FRACTION
+    fresh = crossing[~(near_first | near_second)]
+    node = nodal.point_vertex.copy()
+    node[crossing[near_first]] = ends[near_first, 0]
+    node[crossing[near_second]] = ends[near_second, 1]
+    node[fresh] = n_vertices + np.arange(fresh.size)
+    snapped = np.unique(np.concatenate([ends[near_first, 0], ends[near_second, 1]]))
+    values = np.concatenate([decomposition.values, np.zeros(fresh.size)])
+    values[snapped] = 0.0
+    vertices = np.concatenate([pl.vertices, nodal.points[fresh]])
+
+    split = decomposition.split_faces
+    j = decomposition.split_corners
+    rows = np.arange(split.size)
+    corners = pl.faces[split]
+    a, b, c = corners[rows, j], corners[rows, (j + 1) % 3], corners[rows, (j + 2) % 3]
+    p = node[decomposition.split_points[:, 0]]
+    q = node[decomposition.split_points[:, 1]]
+    lone_domain, other_domain = decomposition.split_domains.T
+    # The lone part (a, p, q) collapses when p or q is a; the rest (p, b, c, q) loses p when it
+    # is b and q when it is c. When p is a, the rest (a, b, c, q) has q inside its side c-a and
+    # is split through q (the diagonal a-c would leave a flat triangle); when q is a, through p.
+    p_a, q_a, p_b, q_c = p == a, q == a, p == b, q == c
+    lone_ok = ~p_a & ~q_a
+    quad = ~p_a & ~q_a & ~p_b & ~q_c
+    through_q = p_a & ~q_a & ~q_c
+    through_p = q_a & ~p_a & ~p_b
+    keep_bcq = p_b & ~q_c & ~q_a
+    keep_pbc = q_c & ~p_b & ~p_a
+    whole = (p_a & (q_a | q_c)) | (q_a & p_b)
+    pq, bq, cq, pp = p[quad], b[quad], c[quad], q[quad]
+    diagonal_pc = np.linalg.norm(vertices[pq] - vertices[cq], axis=1)
+    diagonal_bq = np.linalg.norm(vertices[bq] - vertices[pp], axis=1)
+    short = (diagonal_pc <= diagonal_bq)[:, None]
+    triangles = [
+        (np.stack([a, p, q], 1)[lone_ok], lone_ok, lone_domain),
+        (np.where(short, np.stack([pq, bq, cq], 1), np.stack([pq, bq, pp], 1)), quad, None),
+        (np.where(short, np.stack([pq, cq, pp], 1), np.stack([bq, cq, pp], 1)), quad, None),
+        (np.stack([a, b, q], 1)[through_q], through_q, None),
+        (np.stack([b, c, q], 1)[through_q | keep_bcq], through_q | keep_bcq, None),
+        (np.stack([p, b, c], 1)[through_p | keep_pbc], through_p | keep_pbc, None),
+        (np.stack([p, c, a], 1)[through_p], through_p, None),
+        (np.stack([a, b, c], 1)[whole], whole, None),
     ]
-    new_labels = [
-        lone_label[both],
-        other_label[both],
-        other_label[both],
-        lone_label[zero_b],
-        other_label[zero_b],
-        lone_label[zero_c],
-        other_label[zero_c],
+    kept = np.ones(pl.n_faces, dtype=bool)
+    kept[split] = False
+    kept = np.flatnonzero(kept)
+    faces = [pl.faces[kept]] + [tri for tri, _, _ in triangles]
+    labels = [decomposition.pl_face_labels[kept]] + [
+        (domain if domain is not None else other_domain)[which] for _, which, domain in triangles
     ]
-    new_parents = [crossed[both]] * 3 + [crossed[zero_b]] * 2 + [crossed[zero_c]] * 2
-    keep = np.ones(pl.n_faces, dtype=bool)
-    keep[crossed] = False
-    kept = np.flatnonzero(keep)
-    kept_labels = _plain_face_labels(labels, topo.faces[kept])
-    faces = np.concatenate([topo.faces[kept], *new_faces])
-    face_labels = np.concatenate([kept_labels, *new_labels])
-    pl_parent = np.concatenate([kept, *new_parents])
-    mesh = Mesh(vertices, faces, name=f"{pl.name} cut along nodal lines")
-    out_values = np.concatenate([values, np.zeros(crossing_edges.size)])
+    pl_parent = [kept] + [split[which] for _, which, _ in triangles]
+    mesh = Mesh(vertices, np.concatenate(faces), name=f"{pl.name} cut along nodal lines")
+    face_labels = np.concatenate(labels)
+    parent_face = decomposition.parent_face[np.concatenate(pl_parent)]
+    for array in (face_labels, parent_face, values, snapped):
+        array.setflags(write=False)
     return CutMesh(
         mesh=mesh,
         face_labels=face_labels,
-        parent_face=np.asarray(decomposition.parent_face)[pl_parent],
-        values=out_values,
-        signs=np.asarray(decomposition.signs),
+        parent_face=parent_face,
+        values=values,
+        signs=decomposition.signs,
         snapped=snapped,
     )
-
-
-def _plain_face_labels(labels: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Label of faces of one sign: the label of any nonzero corner (-1 if all are zero)."""
-    return labels[faces].max(axis=1)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -272,15 +272,15 @@ def test_one_triangle(kind):
 @pytest.mark.parametrize(
     ("which", "match"),
     [
-        (0, r"i=0 is outside 1..6 \(indices count from 1"),
-        (7, r"i=7 is outside 1..6"),
-        (-1, r"i=-1 is outside 1..6"),
-        (2.5, "index i must be an integer .* got 2.5"),
-        (2.0, "index i must be an integer .* got 2.0"),
-        ("2", "index i must be an integer .* got '2'"),
-        (None, "index i must be an integer .* got None"),
-        (True, "index i must be an integer .* got True"),
-        ([2], r"index i must be an integer .* got \[2\]"),
+        (0, r"index=0 is outside 1..6 \(eigenfunction indices count from 1"),
+        (7, r"index=7 is outside 1..6"),
+        (-1, r"index=-1 is outside 1..6"),
+        (2.5, "index must be an integer .* got 2.5"),
+        (2.0, "index must be an integer .* got 2.0"),
+        ("2", "index must be an integer .* got '2'"),
+        (None, "index must be an integer .* got None"),
+        (True, "index must be an integer .* got True"),
+        ([2], r"index must be an integer .* got \[2\]"),
     ],
 )
 @pytest.mark.parametrize("function", ["nodal_set", "nodal_domains"])
@@ -304,7 +304,7 @@ N_VERTICES = 42  # icosphere(1)
         (np.ones((N_VERTICES, 1)), r"got shape \(42, 1\)"),
         ([], r"got shape \(0,\)"),
         (1.0, r"got shape \(\)"),
-        (None, r"got shape \(\)"),
+        (None, "values is missing: .* values=..."),
         ("abc", "real numeric array of shape .* got str"),
         (np.r_[np.nan, np.ones(N_VERTICES - 1)], r"NaN or infinite at 1 DOFs, e\.g\. \[0\]"),
         (np.r_[np.ones(N_VERTICES - 1), -np.inf], r"NaN or infinite at 1 DOFs, e\.g\. \[41\]"),
@@ -317,13 +317,13 @@ N_VERTICES = 42  # icosphere(1)
 def test_bad_function_values(sphere, spectrum, function, values, match):
     for source in (sphere, spectrum.operator):
         with pytest.raises(NodalError, match=match):
-            getattr(ng, function)(source, values)
+            getattr(ng, function)(source, values=values)
 
 
 def test_cubic_values_of_the_vertex_count(sphere):
     op = ng.laplacian(ng.icosphere(0), "fem_cubic")
     with pytest.raises(NodalError, match=rf"shape \({op.n_dofs},\) .* operator.n_dofs.*\(12,\)"):
-        ng.nodal_domains(op, np.ones(12))
+        ng.nodal_domains(op, values=np.ones(12))
 
 
 def test_nodal_domains_of_something_else():
@@ -371,12 +371,12 @@ def test_courant_report_bad_input(spectrum, spectrum_of, rtol, match):
     [
         ([(2, 5)], {}, r"eigenfunction 2 has 2 domains \(0..1\), got 5"),
         ([(2, -1)], {}, r"eigenfunction 2 has 2 domains \(0..1\), got -1"),
-        ([(9, 0)], {}, "i=9 is outside 1..6"),
-        ([(0, 0)], {}, "i=0 is outside 1..6"),
-        ([(2.0, 0)], {}, "index i must be an integer"),
+        ([(9, 0)], {}, "pick 0: index=9 is outside 1..6"),
+        ([(0, 0)], {}, "pick 0: index=0 is outside 1..6"),
+        ([(2.0, 0)], {}, "pick 0: the index must be an integer"),
         ([(2, 0.5)], {}, "pick 0: the domain must be an integer, got 0.5"),
-        ([(2,)], {}, r"pick 0 must be a pair \(i, domain\), got \(2,\)"),
-        ([2], {}, r"pick 0 must be a pair \(i, domain\), got 2"),
+        ([(2,)], {}, r"pick 0 must be a pair \(index, domain\), got \(2,\)"),
+        ([2], {}, r"pick 0 must be a pair \(index, domain\), got 2"),
         ([(2, 0), (3, 9)], {}, "pick 1: eigenfunction 3 has"),
         (None, {}, "picks must be a sequence of pairs .* got None"),
         ("ab", {}, "picks must be a sequence of pairs .* got 'ab'"),
@@ -433,12 +433,12 @@ def test_segmentation_bad_fields(sphere, mesh, labels, signs, match):
 
 
 def test_nodal_segmentation_without_index(spectrum):
-    with pytest.raises(NodalError, match="index i must be an integer .* got None"):
+    with pytest.raises(NodalError, match="index must be an integer .* got None"):
         ng.nodal_segmentation(spectrum)
 
 
 def test_cut_of_something_else():
-    with pytest.raises(NodalError, match="expected a NodalDecomposition, got"):
+    with pytest.raises(NodalError, match="decomposition must be a NodalDecomposition, got NoneType"):
         ng.cut_along_nodal_lines(None)
 
 
@@ -620,8 +620,8 @@ def test_array_likes_are_read_as_their_arrays(sphere):
     mesh = ng.Mesh(_TensorLike(sphere.vertices), _TensorLike(sphere.faces))
     assert np.array_equal(mesh.faces, sphere.faces) and mesh.faces.dtype == np.int64
     values = sphere.vertices[:, 2] + 0.1
-    expected = ng.nodal_domains(sphere, values)
-    got = ng.nodal_domains(sphere, _TensorLike(values))
+    expected = ng.nodal_domains(sphere, values=values)
+    got = ng.nodal_domains(sphere, values=_TensorLike(values))
     assert got.n_domains == expected.n_domains == 2
     assert np.array_equal(got.face_labels, expected.face_labels)
 
@@ -630,7 +630,7 @@ def test_opaque_objects_are_refused(sphere):
     with pytest.raises(MeshError, match="vertices are not numeric|vertices must have shape"):
         ng.Mesh(_Opaque(), sphere.faces)
     with pytest.raises(NodalError, match="real numeric array of shape .* got _Opaque"):
-        ng.nodal_domains(sphere, _Opaque())
+        ng.nodal_domains(sphere, values=_Opaque())
 
 
 def test_nan_in_a_spectrum(spectrum):

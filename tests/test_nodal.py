@@ -48,7 +48,7 @@ def _same_partition(a, b) -> bool:
 def test_rectangle_cos_x_has_m_plus_one_domains(m, jitter):
     mesh = ng.rectangle(1, 2, 30, 60, jitter=jitter, random_state=m)
     x = mesh.vertices[:, 0]
-    decomposition = ng.nodal_domains(mesh, np.cos(m * np.pi * x))
+    decomposition = ng.nodal_domains(mesh, values=np.cos(m * np.pi * x))
     assert decomposition.n_domains == m + 1
     # Parallel straight lines x = (2k+1)/(2m) of length 2 each: the PL zero set of a function of
     # x alone is exact up to the O(h^2) interpolation error of cos (h = 1/30): ~1e-2 relative.
@@ -64,7 +64,7 @@ def test_rectangle_cos_y_has_n_plus_one_domains(n, diagonals):
             1, 2, 25, 50, jitter=jitter, grading=grading, diagonals=diagonals, random_state=n
         )
         y = mesh.vertices[:, 1]
-        assert ng.nodal_domains(mesh, np.cos(n * np.pi * y / 2)).n_domains == n + 1
+        assert ng.nodal_domains(mesh, values=np.cos(n * np.pi * y / 2)).n_domains == n + 1
 
 
 @pytest.mark.parametrize(("m", "n"), [(1, 1), (2, 1), (2, 3), (3, 2)])
@@ -73,7 +73,7 @@ def test_product_on_aligned_grid_has_all_crossings(m, n):
     mesh = ng.rectangle(1, 2, 12 * m, 12 * n)
     x, y = mesh.vertices[:, 0], mesh.vertices[:, 1]
     values = _snap(np.cos(m * np.pi * x) * np.cos(n * np.pi * y / 2))
-    decomposition = ng.nodal_domains(mesh, values)
+    decomposition = ng.nodal_domains(mesh, values=values)
     assert decomposition.n_domains == (m + 1) * (n + 1)
     nodal = decomposition.nodal_set
     # The PL zero set is exactly the grid lines: m lines of length 2 and n lines of length 1.
@@ -101,7 +101,7 @@ def test_product_on_generic_mesh_merges_diagonal_domains(m, n, expected):
     # crossing (m n crossings, no cycles for these small m, n).
     mesh = ng.rectangle(1, 2, 30, 60, jitter=0.2, random_state=3)
     x, y = mesh.vertices[:, 0], mesh.vertices[:, 1]
-    decomposition = ng.nodal_domains(mesh, np.cos(m * np.pi * x) * np.cos(n * np.pi * y / 2))
+    decomposition = ng.nodal_domains(mesh, values=np.cos(m * np.pi * x) * np.cos(n * np.pi * y / 2))
     assert decomposition.n_domains == expected == (m + 1) * (n + 1) - m * n
     assert decomposition.nodal_set.singular_points.size == 0
     assert decomposition.areas.sum() == pytest.approx(mesh.area, rel=1e-12)
@@ -114,7 +114,7 @@ def test_product_on_generic_mesh_merges_diagonal_domains(m, n, expected):
 @pytest.mark.parametrize("degree", [1, 2, 3, 4, 5])
 def test_zonal_harmonic_has_l_plus_one_domains(degree):
     mesh = ng.icosphere(4)
-    decomposition = ng.nodal_domains(mesh, eval_legendre(degree, mesh.vertices[:, 2]))
+    decomposition = ng.nodal_domains(mesh, values=eval_legendre(degree, mesh.vertices[:, 2]))
     assert decomposition.n_domains == degree + 1
     # l parallel circles: l closed lines, no singular point.
     lines = decomposition.nodal_set.lines
@@ -138,7 +138,7 @@ def test_sectoral_harmonic_on_aligned_latlong_mesh_has_2l_domains(degree):
     poles = np.flatnonzero(np.abs(np.abs(z) - 1) < 1e-12)
     # Y_l^l ~ sin^l(theta) cos(l phi) = Re (x + i y)^l: exactly zero at the poles.
     values = _snap(np.real((x + 1j * y) ** degree))
-    decomposition = ng.nodal_domains(mesh, values)
+    decomposition = ng.nodal_domains(mesh, values=values)
     assert decomposition.n_domains == 2 * degree
     # All l great circles through the poles meet there: singular points of degree 2l.
     nodal = decomposition.nodal_set
@@ -153,7 +153,7 @@ def test_nodal_line_of_y10_has_length_two_pi():
     mesh = ng.icosphere(4)
     # The PL zero set of z is an equatorial polygon inscribed in the unit circle, short by a
     # relative O(h^2) ~ 1e-3 for h ~ 0.06; the tolerance is 0.5%.
-    nodal = ng.nodal_set(mesh, mesh.vertices[:, 2])
+    nodal = ng.nodal_set(mesh, values=mesh.vertices[:, 2])
     assert nodal.length == pytest.approx(2 * np.pi, rel=5e-3)
     assert len(nodal.lines) == 1 and nodal.lines[0][0] == nodal.lines[0][-1]
     # The computed l = 1 eigenfunctions are linear combinations of x, y, z: great circles too.
@@ -167,7 +167,7 @@ def test_domain_areas_sum_to_surface_area(seed):
     rng = np.random.default_rng(seed)
     for mesh in (ng.icosphere(3), ng.rectangle(1, 2, 20, 40, jitter=0.2)):
         values = np.sin(mesh.vertices @ rng.normal(size=(3, 4))).sum(axis=1)
-        decomposition = ng.nodal_domains(mesh, values)
+        decomposition = ng.nodal_domains(mesh, values=values)
         # Each crossed triangle's two parts add up to it to rounding (1e-16 per face).
         assert decomposition.areas.sum() == pytest.approx(mesh.area, rel=1e-10)
 
@@ -184,7 +184,7 @@ def _fan():
 
 
 def test_regions_touching_at_a_zero_vertex_are_separate_domains():
-    decomposition = ng.nodal_domains(_fan(), [1.0, -1.0, 1.0, -1.0, 0.0])
+    decomposition = ng.nodal_domains(_fan(), values=[1.0, -1.0, 1.0, -1.0, 0.0])
     assert decomposition.n_domains == 4
     assert decomposition.dof_labels[4] == -1
     assert sorted(decomposition.signs.tolist()) == [-1, -1, 1, 1]
@@ -197,7 +197,7 @@ def test_regions_touching_at_a_zero_vertex_are_separate_domains():
 
 
 def test_zero_extremum_is_an_isolated_point_and_does_not_split():
-    decomposition = ng.nodal_domains(_fan(), [1.0, 1.0, 1.0, 1.0, 0.0])
+    decomposition = ng.nodal_domains(_fan(), values=[1.0, 1.0, 1.0, 1.0, 0.0])
     assert decomposition.n_domains == 1
     assert decomposition.nodal_set.isolated_vertices.tolist() == [4]
     assert decomposition.nodal_set.length == 0.0
@@ -206,7 +206,7 @@ def test_zero_extremum_is_an_isolated_point_and_does_not_split():
 
 def test_zero_edges_are_nodal_segments():
     mesh = ng.rectangle(1, 1, 4, 4)
-    decomposition = ng.nodal_domains(mesh, mesh.vertices[:, 0] - 0.5)
+    decomposition = ng.nodal_domains(mesh, values=mesh.vertices[:, 0] - 0.5)
     assert decomposition.n_domains == 2
     assert decomposition.nodal_set.length == pytest.approx(1.0, rel=1e-14)
     assert np.allclose(decomposition.areas, 0.5, rtol=1e-14)
@@ -219,7 +219,7 @@ def test_zero_edges_are_nodal_segments():
 def test_zero_faces_are_nodal_area():
     mesh = ng.rectangle(1, 1, 4, 4)
     values = np.maximum(mesh.vertices[:, 0] - 0.5, 0.0)
-    decomposition = ng.nodal_domains(mesh, values)
+    decomposition = ng.nodal_domains(mesh, values=values)
     assert decomposition.n_domains == 1
     assert decomposition.nodal_area == pytest.approx(0.5, rel=1e-14)
     assert decomposition.areas.sum() + decomposition.nodal_area == pytest.approx(1.0, rel=1e-14)
@@ -247,7 +247,7 @@ def test_index_counts_from_one_with_the_constant_first():
     assert constant.n_domains == 1 and constant.n_boundary_loops.tolist() == [0]
     assert constant.index == 1
     assert ng.nodal_domains(spectrum, 2).n_domains == 2
-    same = ng.nodal_domains(spectrum.operator, spectrum.eigenvectors[:, 1])
+    same = ng.nodal_domains(spectrum.operator, values=spectrum.eigenvectors[:, 1])
     assert np.array_equal(same.dof_labels, ng.nodal_domains(spectrum, 2).dof_labels)
 
 
@@ -264,11 +264,11 @@ def test_bad_values_raise():
     mesh = ng.icosphere(1)
     operator = ng.laplacian(mesh)
     with pytest.raises(ng.NodalError, match="shape"):
-        ng.nodal_domains(operator, np.ones(mesh.n_vertices + 1))
+        ng.nodal_domains(operator, values=np.ones(mesh.n_vertices + 1))
     values = np.ones(mesh.n_vertices)
     values[3] = np.nan
     with pytest.raises(ng.NodalError, match="NaN"):
-        ng.nodal_domains(mesh, values)
+        ng.nodal_domains(mesh, values=values)
     with pytest.raises(ng.NodalError, match="Spectrum"):
         ng.nodal_domains("mesh.off", 2)
 
@@ -356,7 +356,8 @@ def test_sign_flip_swaps_signs_and_keeps_structure():
     operator = spectrum.operator
     for i in range(2, 9):
         f = spectrum.eigenvectors[:, i - 1]
-        a, b = ng.nodal_domains(operator, f), ng.nodal_domains(operator, -f)
+        a = ng.nodal_domains(operator, values=f)
+        b = ng.nodal_domains(operator, values=-f)
         assert np.array_equal(a.dof_labels, b.dof_labels)
         assert np.array_equal(a.face_labels, b.face_labels)
         assert np.array_equal(a.signs, -b.signs)
@@ -406,7 +407,7 @@ def test_patch_labelling_matches_components_of_the_full_graph(monkeypatch, patch
     centred = (mesh.vertices - mesh.vertices.mean(axis=0)) / mesh.vertices.std()
     values = np.sin(centred @ rng.normal(size=(3, 5)) * 6.0).sum(axis=1)
     values[rng.choice(mesh.n_vertices, 200, replace=False)] = 0.0
-    decomposition = ng.nodal_domains(mesh, values)
+    decomposition = ng.nodal_domains(mesh, values=values)
     signs = np.sign(values)
     a, b = mesh.edges.T
     same = (signs[a] == signs[b]) & (signs[a] != 0)
@@ -433,7 +434,7 @@ def test_lines_chain_every_segment_once(seed):
     mesh = ng.icosphere(3)
     values = np.random.default_rng(seed).standard_normal(mesh.n_vertices)
     values[::37] = 0.0
-    nodal = ng.nodal_set(mesh, values)
+    nodal = ng.nodal_set(mesh, values=values)
     lines = nodal.lines
     assert len(lines) > 10
     walked = np.concatenate([np.column_stack([line[:-1], line[1:]]) for line in lines])

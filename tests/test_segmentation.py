@@ -35,7 +35,7 @@ def test_nodal_segmentation_is_the_decomposition_face_labels(sphere_spectrum):
 @pytest.mark.parametrize(("m", "n"), [(1, 0), (2, 1), (3, 2)])
 def test_cut_mesh_areas_equal_exact_domain_areas(m, n):
     mesh, values = _rectangle_function(m, n)
-    decomposition = ng.nodal_domains(mesh, values)
+    decomposition = ng.nodal_domains(mesh, values=values)
     cut = ng.cut_along_nodal_lines(decomposition)
     labels = cut.face_labels
     assert labels.min() >= 0
@@ -63,7 +63,7 @@ def test_cut_snaps_crossings_next_to_vertices():
     x = mesh.vertices[:, 0]
     # The zero x = 0.25 + 1e-9 lies within SNAP_FRACTION of the vertex column x = 0.25.
     values = x - (0.25 + 0.25 * SNAP_FRACTION / 10)
-    decomposition = ng.nodal_domains(mesh, values)
+    decomposition = ng.nodal_domains(mesh, values=values)
     cut = ng.cut_along_nodal_lines(decomposition)
     assert set(cut.snapped.tolist()) == set(np.flatnonzero(np.isclose(x, 0.25)).tolist())
     assert cut.mesh.n_faces == mesh.n_faces  # nothing to split once the column is zero
@@ -111,7 +111,7 @@ def test_compose_rejects_bad_picks(sphere_spectrum, pick, by, match):
 def test_overlay_is_the_common_refinement():
     mesh, fx = _rectangle_function(1, 0, jitter=0.0)
     _, fy = _rectangle_function(0, 1, jitter=0.0)
-    a, b = ng.nodal_domains(mesh, fx), ng.nodal_domains(mesh, fy)
+    a, b = ng.nodal_domains(mesh, values=fx), ng.nodal_domains(mesh, values=fy)
     overlay = ng.overlay_segmentations([a, b])
     assert overlay.n_segments == 4
     # Same segment iff same segment in both inputs.
@@ -129,8 +129,8 @@ def test_overlay_connected_splits_disconnected_cells():
 
 
 def test_overlay_rejects_other_meshes():
-    a = ng.nodal_segmentation(ng.icosphere(1), ng.icosphere(1).vertices[:, 0])
-    b = ng.nodal_segmentation(ng.icosphere(2), ng.icosphere(2).vertices[:, 0])
+    a = ng.nodal_segmentation(ng.icosphere(1), values=ng.icosphere(1).vertices[:, 0])
+    b = ng.nodal_segmentation(ng.icosphere(2), values=ng.icosphere(2).vertices[:, 0])
     with pytest.raises(ng.NodalError, match="faces"):
         ng.overlay_segmentations([a, b])
     with pytest.raises(ng.NodalError, match="at least one"):
@@ -158,7 +158,7 @@ def test_ply_round_trip_keeps_geometry_and_sign_colours(tmp_path, sphere_spectru
 
 def test_sign_colours_need_signs():
     mesh, values = _rectangle_function(1, 0)
-    overlay = ng.overlay_segmentations([ng.nodal_domains(mesh, values)])
+    overlay = ng.overlay_segmentations([ng.nodal_domains(mesh, values=values)])
     with pytest.raises(ng.NodalError, match="no signs"):
         segment_colors(overlay, "sign")
     with pytest.raises(ng.NodalError, match="colors"):
