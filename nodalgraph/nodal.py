@@ -370,44 +370,6 @@ def _as_values(where: str, values, n: int, what: str) -> np.ndarray:
     return array
 
 
-# Interim: the edge-face incidence until `Mesh` exposes it.
-_EDGE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def _edge_data(mesh):
-    data = _EDGE.get(mesh)
-    if data is None:
-        faces, face_edges = mesh.faces, mesh.face_edges
-        n_edges = mesh.edges.shape[0]
-        order = np.argsort(face_edges.ravel(), kind="stable")
-        counts = mesh.edge_face_counts
-        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-        flat = np.arange(3 * faces.shape[0])
-        opposite_of_side = faces.ravel()[(flat // 3) * 3 + (flat % 3 + 2) % 3]
-        edge_opposite = np.full((n_edges, 2), -1, dtype=np.int64)
-        edge_opposite[:, 0] = opposite_of_side[order[starts]]
-        two = counts == 2
-        edge_opposite[two, 1] = opposite_of_side[order[starts[two] + 1]]
-        edge_faces = np.full((n_edges, 2), -1, dtype=np.int64)
-        edge_faces[:, 0] = order[starts] // 3
-        edge_faces[two, 1] = order[starts[two] + 1] // 3
-        p = np.take(mesh.vertices, mesh.edges, axis=0)
-        data = _EDGE[mesh] = (edge_faces, edge_opposite, np.linalg.norm(p[:, 1] - p[:, 0], axis=1))
-    return data
-
-
-def _edge_faces(mesh):
-    return _edge_data(mesh)[0]
-
-
-def _edge_opposite(mesh):
-    return _edge_data(mesh)[1]
-
-
-def _edge_lengths(mesh):
-    return _edge_data(mesh)[2]
-
-
 # ---------------------------------------------------------------------------------------------
 # The nodal set.
 
@@ -675,7 +637,7 @@ class _Pieces:
 
 
 def _faces_of(mesh: Mesh, edges: np.ndarray) -> np.ndarray:
-    faces = np.take(_edge_faces(mesh), edges, axis=0).ravel()
+    faces = np.take(mesh.edge_faces, edges, axis=0).ravel()
     return np.unique(faces[faces >= 0])
 
 
@@ -712,12 +674,12 @@ def _nodal_pieces(function: _Function) -> _Pieces:
     node_ab = np.where(b == 0, corners[rows, k1], n_vertices + side_ab)
     node_ca = np.where(c == 0, corners[rows, k2], n_vertices + side_ca)
     zero_candidates = sweep.candidates[codes == 4]
-    opposite = np.take(_edge_opposite(mesh), zero_candidates, axis=0)
+    opposite = np.take(mesh.edge_opposite_vertices, zero_candidates, axis=0)
     opposite_sign = np.where(opposite >= 0, signs[np.maximum(opposite, 0)], 0)
     bordering = (opposite_sign != 0).any(axis=1)
     zero_edges = zero_candidates[bordering]
     side = np.argmax(opposite_sign[bordering] != 0, axis=1)
-    zero_edge_faces = _edge_faces(mesh)[zero_edges, side]
+    zero_edge_faces = mesh.edge_faces[zero_edges, side]
     zero_corner_faces = _faces_of(mesh, sweep.candidates[(codes // 3 == 1) | (codes % 3 == 1)])
     all_zero = (signs[np.take(mesh.faces, zero_corner_faces, axis=0)] == 0).all(axis=1)
     return _Pieces(
@@ -1176,7 +1138,7 @@ def _decompose(function: _Function, pieces: _Pieces, nodal: NodalSet) -> NodalDe
     # Nodal-line pieces: the face segments, then the zero edges (one side per bordering face).
     face_seg_len = nodal.segment_lengths[:n_split]
     zero_len = nodal.segment_lengths[n_split:]
-    opposite = np.take(_edge_opposite(mesh), pieces.zero_edges, axis=0)
+    opposite = np.take(mesh.edge_opposite_vertices, pieces.zero_edges, axis=0)
     side_domains = np.where(opposite >= 0, labels[np.maximum(opposite, 0)], -1)
     side_ok = side_domains >= 0
     nodal_boundary = (
@@ -1192,10 +1154,10 @@ def _decompose(function: _Function, pieces: _Pieces, nodal: NodalSet) -> NodalDe
     adjacency_lengths = np.bincount(inverse, weights=pair_len[real], minlength=adjacency.shape[0])
 
     # Mesh-boundary pieces inside each domain: (domain, node, node, length).
-    bd = np.flatnonzero(mesh.edge_face_counts == 1)
+    bd = mesh.boundary_edge_indices
     bu, bv = mesh.edges[bd, 0], mesh.edges[bd, 1]
     su, sv = signs[bu], signs[bv]
-    blen = _edge_lengths(mesh)[bd]
+    blen = mesh.edge_lengths[bd]
     same_or_zero = (su * sv >= 0) & ((su != 0) | (sv != 0))
     change = su * sv < 0
     t = np.zeros(bd.size)

@@ -193,7 +193,7 @@ def _face_components(mesh: Mesh, labels: np.ndarray) -> np.ndarray:
 
     Components are numbered by their lowest face index.
     """
-    pairs = _face_pairs(mesh)
+    pairs = mesh.edge_faces[mesh.edge_face_counts == 2]
     joined = (labels[pairs[:, 0]] == labels[pairs[:, 1]]) & (labels[pairs[:, 0]] >= 0)
     a, b = pairs[joined, 0], pairs[joined, 1]
     n = mesh.n_faces
@@ -204,14 +204,6 @@ def _face_components(mesh: Mesh, labels: np.ndarray) -> np.ndarray:
     used[components[keep]] = True
     compact = np.cumsum(used) - 1
     return np.where(keep, compact[components], -1)
-
-
-def _face_pairs(mesh: Mesh) -> np.ndarray:
-    """The pairs of faces that share an edge, shape (n_interior_edges, 2)."""
-    sides = mesh.face_edges.ravel()
-    order = np.argsort(sides, kind="stable")
-    same = sides[order[1:]] == sides[order[:-1]]
-    return np.stack([order[:-1][same] // 3, order[1:][same] // 3], axis=1)
 
 
 def compose_segmentation(
