@@ -438,7 +438,7 @@ def test_nodal_segmentation_without_index(spectrum):
 
 
 def test_cut_of_something_else():
-    with pytest.raises(NodalError, match="decomposition must be a NodalDecomposition, got NoneType"):
+    with pytest.raises(NodalError, match="decomposition must be a NodalDecomposition, got None"):
         ng.cut_along_nodal_lines(None)
 
 

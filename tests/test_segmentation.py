@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import nodalgraph as ng
 from nodalgraph.segmentation import NEGATIVE_RGB, POSITIVE_RGB, SNAP_FRACTION, segment_colors
@@ -163,3 +165,42 @@ def test_sign_colours_need_signs():
         segment_colors(overlay, "sign")
     with pytest.raises(ng.NodalError, match="colors"):
         segment_colors(overlay, "rainbow")
+
+
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    near=st.sampled_from([0.0, 0.1, 0.3]),
+    zeros=st.sampled_from([0.0, 0.1]),
+)
+@settings(max_examples=30)
+def test_cut_is_a_valid_conforming_mesh_with_near_and_exact_zeros(seed, near, zeros):
+    # Values of 1e-9 next to values of order 1 put crossings within SNAP_FRACTION of a vertex:
+    # they are moved onto it, and every part that collapses must go, or the cut mesh would hold
+    # slivers (refused by Mesh) or T-junctions (holes in a closed surface).
+    mesh = ng.icosphere(2)
+    rng = np.random.default_rng(seed)
+    values = np.sin(mesh.vertices @ rng.normal(size=(3, 3)) * 3).sum(axis=1)
+    tiny = rng.random(mesh.n_vertices) < near
+    values[tiny] = 1e-9 * rng.choice([-1.0, 1.0], tiny.sum())
+    values[rng.random(mesh.n_vertices) < zeros] = 0.0
+    if not values.any():
+        values[0] = 1.0
+    decomposition = ng.nodal_domains(mesh, values=values)
+    cut = ng.cut_along_nodal_lines(decomposition)
+    assert cut.mesh.is_closed
+    face_signs = np.sign(cut.values[cut.mesh.faces])
+    assert not np.any((face_signs > 0).any(axis=1) & (face_signs < 0).any(axis=1))
+    per_parent = np.bincount(cut.parent_face, weights=cut.mesh.face_areas, minlength=mesh.n_faces)
+    np.testing.assert_allclose(per_parent, mesh.face_areas, rtol=1e-12)
+    # A snap moves a crossing by at most SNAP_FRACTION of its edge: each split face's parts
+    # change by at most twice that fraction of its area.
+    labels = cut.face_labels
+    areas = np.bincount(
+        labels[labels >= 0], weights=cut.mesh.face_areas[labels >= 0],
+        minlength=decomposition.n_domains,
+    )  # fmt: skip
+    slack = 2 * SNAP_FRACTION * mesh.face_areas[decomposition.split_faces].sum()
+    assert np.abs(areas - decomposition.areas).sum() <= slack + 1e-12 * mesh.area
+    if cut.snapped.size == 0:
+        np.testing.assert_allclose(areas, decomposition.areas, rtol=1e-12)
+    assert np.all(cut.values[cut.snapped] == 0)
