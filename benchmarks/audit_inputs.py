@@ -2474,7 +2474,7 @@ def run_nodal_values(ng, judge, params, work):
         names = ["values", "function", "which"]
         if params["variant"].startswith("masked"):
             names += ["mask", "masked"]
-        reference = (lambda: func(source, ref_values)) if ref_values is not None else None
+        reference = (lambda: func(source, values=ref_values)) if ref_values is not None else None
 
     def check(result, caught):
         ref = None
@@ -2510,6 +2510,8 @@ def run_nodal_values(ng, judge, params, work):
                 return "nodal set segments differ from the unscaled function's"
         return None
 
+    if params["kind"] == "values":
+        return judge(lambda: func(source, values=which), names, params["expect"], check)
     return judge(lambda: func(source, which), names, params["expect"], check)
 
 
@@ -3366,7 +3368,7 @@ def _run_aliasing(ng, name):
             changed = seg.face_labels.max() == 0
         elif name == "nodal_domains(values)":
             values = base.vertices[:, 0] - 0.1
-            dec = ng.nodal_domains(base, values)
+            dec = ng.nodal_domains(base, values=values)
             values *= -1
             changed = not np.array_equal(dec.values, -values)
         elif name == "Mesh.from_trimesh":

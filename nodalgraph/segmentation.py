@@ -369,22 +369,26 @@ def overlay_segmentations(segmentations: Sequence, *, connected: bool = True) ->
     """
     if isinstance(segmentations, (str, bytes)) or not isinstance(segmentations, Sequence):
         raise NodalError(
-            "overlay_segmentations: segmentations must be a list of Segmentation or "
-            f"NodalDecomposition values, got {type(segmentations).__name__}"
+            "overlay_segmentations: segmentations must be a list of Segmentation, "
+            f"NodalDecomposition or CutMesh values, got {type(segmentations).__name__}"
         )
     if not isinstance(connected, (bool, np.bool_)):
         raise NodalError(
             f"overlay_segmentations: connected must be True or False, got {connected!r}"
         )
     items = [
-        nodal_segmentation(s) if isinstance(s, NodalDecomposition) else s for s in segmentations
+        as_segmentation(s) if isinstance(s, (NodalDecomposition, CutMesh)) else s
+        for s in segmentations
     ]
     if not items:
-        raise NodalError("overlay_segmentations: give at least one segmentation")
+        raise NodalError(
+            "overlay_segmentations: segmentations is empty; give at least one segmentation"
+        )
     for n, item in enumerate(items):
         if not isinstance(item, Segmentation):
             raise NodalError(
-                f"overlay_segmentations: item {n} is a {type(item).__name__}, not a Segmentation"
+                f"overlay_segmentations: segmentations[{n}] is a {type(item).__name__}, not a "
+                "Segmentation, NodalDecomposition or CutMesh"
             )
     mesh = items[0].mesh
     for n, item in enumerate(items):
@@ -394,7 +398,7 @@ def overlay_segmentations(segmentations: Sequence, *, connected: bool = True) ->
         )
         if not same:
             raise NodalError(
-                f"overlay_segmentations: segmentation {n} is on {item.mesh.name} "
+                f"overlay_segmentations: segmentations[{n}] is on {item.mesh.name} "
                 f"({item.mesh.n_faces} faces), not on {mesh.name} ({mesh.n_faces} faces)"
             )
     stacked = np.stack([_check_labels(mesh, s.face_labels, "overlay") for s in items], axis=1)

@@ -406,9 +406,9 @@ def test_overlay_bad_input(decomposition):
     other = ng.Segmentation(rectangle, np.zeros(rectangle.n_faces, dtype=np.int64))
     cases = [
         (([],), {}, "give at least one segmentation"),
-        ((None,), {}, "must be a list of Segmentation .* got NoneType"),
-        (([1],), {}, "item 0 is a int, not a Segmentation"),
-        (([decomposition, other],), {}, r"segmentation 1 is on rectangle.* \(64 faces\)"),
+        ((None,), {}, "must be a list of Segmentation, .* got NoneType"),
+        (([1],), {}, r"segmentations\[0\] is a int, not a Segmentation"),
+        (([decomposition, other],), {}, r"segmentations\[1\] is on rectangle.* \(64 faces\)"),
         (([decomposition],), {"connected": "no"}, "connected must be True or False, got 'no'"),
     ]
     for args, options, match in cases:
