@@ -687,9 +687,14 @@ def find_files(roots: Iterable[Path], pattern: str) -> list[Path]:
     return sorted(found)
 
 
-def _open(path: Path, mode: str):
-    """Open a file, decompressing it when its name ends in ``.gz``."""
-    return gzip.open(path, mode) if path.name.lower().endswith(".gz") else open(path, mode)
+def _read(path: Path, size: int = -1) -> bytes:
+    """The first ``size`` bytes of a file (all by default), decompressed when it ends in ``.gz``."""
+    opener = gzip.open if path.name.lower().endswith(".gz") else open
+    try:
+        with opener(path, "rb") as handle:
+            return handle.read(size)
+    except (OSError, EOFError, zlib.error) as exc:
+        raise DatasetError(f"{path}: unreadable ({exc})") from None
 
 
 def off_face_count(path: Path) -> int:
@@ -707,16 +712,13 @@ def off_face_count(path: Path) -> int:
     Raises
     ------
     DatasetError
-        The header is not that of an OFF file.
+        The file is unreadable or its header is not that of an OFF file.
     """
     tokens: list[str] = []
-    with _open(path, "rt") as handle:
-        for line in handle:
-            line = line.split("#", 1)[0].strip()
-            if line:
-                tokens.extend(line.split())
-            if len(tokens) >= 4:
-                break
+    for line in _read(path, 1 << 16).decode("latin-1").splitlines():  # a header is short
+        tokens.extend(line.split("#", 1)[0].split())
+        if len(tokens) >= 4:
+            break
     if not tokens or not tokens[0].upper().endswith("OFF"):
         raise DatasetError(f"{path}: not an OFF file (first token {tokens[:1]})")
     try:
@@ -735,13 +737,17 @@ def count_tokens(path: Path) -> int:
     Returns
     -------
     int
+
+    Raises
+    ------
+    DatasetError
+        The file is unreadable (a broken ``.gz``).
     """
-    with _open(path, "rb") as handle:
-        return len(handle.read().split())
+    return len(_read(path).split())
 
 
 def read_labels(path: Path) -> list[dict[str, str]]:
-    """Rows of a ``labels.csv`` (``model_id,file,class_name`` at least).
+    """Rows of a ``labels.csv`` (``model_id,file,class_name`` at least, UTF-8).
 
     Parameters
     ----------
@@ -755,16 +761,44 @@ def read_labels(path: Path) -> list[dict[str, str]]:
     Raises
     ------
     DatasetError
-        A required column is missing.
+        Not a readable CSV file, a required column missing, or a row without a value in one.
     """
-    with open(path, newline="") as handle:
-        reader = csv.DictReader(handle)
-        missing = {"model_id", "file", "class_name"} - set(reader.fieldnames or ())
-        if missing:
-            raise DatasetError(
-                f"{path}: missing column(s) {sorted(missing)}; expected model_id,file,class_name"
-            )
-        return list(reader)
+    required = ("model_id", "file", "class_name")
+    try:
+        with open(path, newline="", encoding="utf-8") as handle:
+            reader = csv.DictReader(handle)
+            missing = sorted(set(required) - set(reader.fieldnames or ()))
+            if missing:
+                raise DatasetError(
+                    f"{path}: missing column(s) {missing}; expected model_id,file,class_name"
+                )
+            rows = list(reader)
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise DatasetError(f"{path}: not a readable UTF-8 CSV file ({exc})") from None
+    for line, row in enumerate(rows, start=2):
+        empty = [column for column in required if not row.get(column)]
+        if empty:
+            raise DatasetError(f"{path}: line {line} has no {' and no '.join(empty)}")
+    return rows
+
+
+def to_int(text: str | None, what: str) -> int:
+    """``text`` as an integer, else a `DatasetError` naming ``what`` (the file and the field).
+
+    Parameters
+    ----------
+    text : str or None
+    what : str
+        Where the text comes from, for the message.
+
+    Returns
+    -------
+    int
+    """
+    try:
+        return int(text)
+    except (TypeError, ValueError):
+        raise DatasetError(f"{what}: {text!r} is not an integer") from None
 
 
 # --------------------------------------------------------------------------------------------

@@ -33,6 +33,7 @@ from _common import (
     main_for,
     off_face_count,
     read_labels,
+    to_int,
 )
 from shrec07_watertight import CLASSES, MESH_NAME, PER_CLASS
 
@@ -82,13 +83,14 @@ def _from_labels(csv_path: Path) -> list[Model]:
     folder = csv_path.parent / "segmentations"
     models = []
     for row in read_labels(csv_path):
-        model_id = int(row["model_id"])
+        model_id = to_int(row["model_id"], f"{csv_path}: model_id")
         mesh = (csv_path.parent / row["file"]).resolve()
         if not mesh.is_file():
             raise DatasetError(f"{csv_path}: model {model_id}: no mesh file {mesh}")
         segs = _segmentations(find_files([folder / str(model_id)], SEG_NAME), model_id)
         declared = row.get("n_segmentations")
-        if declared is not None and int(declared) != len(segs):
+        n_declared = None if declared is None else to_int(declared, f"{csv_path}: n_segmentations")
+        if n_declared is not None and n_declared != len(segs):
             raise DatasetError(
                 f"{csv_path}: model {model_id} declares {declared} segmentations, "
                 f"{folder / str(model_id)} holds {len(segs)}"

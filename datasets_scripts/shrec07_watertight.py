@@ -28,6 +28,7 @@ from _common import (
     ids_by_range,
     main_for,
     read_labels,
+    to_int,
 )
 
 CLASSES = (
@@ -62,7 +63,11 @@ def _from_labels(csv_path: Path) -> list[Model]:
         mesh = (csv_path.parent / row["file"]).resolve()
         if not mesh.is_file():
             raise DatasetError(f"{csv_path}: model {row['model_id']}: no file {mesh}")
-        model_id = int(row["model_id"])
+        if not re.fullmatch(r".+\.off(\.gz)?", mesh.name, re.IGNORECASE):
+            raise DatasetError(
+                f"{csv_path}: model {row['model_id']}: {row['file']} is not an .off or .off.gz file"
+            )
+        model_id = to_int(row["model_id"], f"{csv_path}: model_id")
         expected = ids_by_range(model_id, CLASSES, PER_CLASS)
         if row["class_name"] != expected:
             raise DatasetError(

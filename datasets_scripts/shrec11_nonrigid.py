@@ -26,6 +26,7 @@ from _common import (
     Source,
     find_files,
     main_for,
+    to_int,
 )
 
 MESH_NAME = r"(T?)(\d+)\.off(\.gz)?"
@@ -51,7 +52,7 @@ def read_cla(path: Path) -> dict[int, str]:
     tokens = path.read_text(errors="replace").split()
     if tokens[:2] != ["PSB", "1"] or len(tokens) < 4:
         raise DatasetError(f"{path}: not a PSB classification file (expected 'PSB 1' first)")
-    n_classes, n_models = int(tokens[2]), int(tokens[3])
+    n_classes, n_models = (to_int(token, f"{path}: header count") for token in tokens[2:4])
     position, classes = 4, {}
     for _ in range(n_classes):
         try:

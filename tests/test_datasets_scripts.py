@@ -520,6 +520,72 @@ def test_empty_path_is_a_usage_error(tmp_path, option):
     assert list(tmp_path.iterdir()) == []
 
 
+_LABELS = "model_id,file,class_name"
+BAD_COPIES = {
+    # name: (script, {file: content}, fragment of the one-line error)
+    "id_not_an_integer": (
+        "shrec07_watertight",
+        {"labels.csv": f"{_LABELS}\nabc,m/1.off,human\n", "m/1.off": off_text()},
+        "model_id: 'abc' is not an integer",
+    ),
+    "labels_not_utf8": (
+        "shrec07_watertight",
+        {"labels.csv": b"\xff\xfe\x00model_id\n"},
+        "not a readable UTF-8 CSV file",
+    ),
+    "row_without_file": (
+        "shrec07_watertight",
+        {"labels.csv": f"{_LABELS}\n1,,human\n"},
+        "line 2 has no file",
+    ),
+    "file_not_a_mesh": (
+        "shrec07_watertight",
+        {"labels.csv": f"{_LABELS}\n1,notes.txt,human\n", "notes.txt": "x"},
+        "notes.txt is not an .off or .off.gz file",
+    ),
+    "count_not_an_integer": (
+        "psb_segmentation",
+        {
+            "labels.csv": f"{_LABELS},n_segmentations\n1,m/1.off,human,x\n",
+            "m/1.off": off_text(),
+        },
+        "n_segmentations: 'x' is not an integer",
+    ),
+    "mesh_of_random_bytes": (
+        "psb_segmentation",
+        {
+            "data/off/1.off": np.random.default_rng(1).bytes(3000),
+            "data/seg/Benchmark/1/1_0.seg": "0\n",
+        },
+        "1.off: not an OFF file",
+    ),
+    "broken_gzip": (
+        "psb_segmentation",
+        {"data/off/1.off.gz": b"not gzip", "data/seg/Benchmark/1/1_0.seg": "0\n"},
+        "1.off.gz: unreadable",
+    ),
+    "cla_header_not_an_integer": (
+        "shrec11_nonrigid",
+        {"test.cla": "PSB 1\nx 3\n", "T0.off": off_text()},
+        "header count: 'x' is not an integer",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_COPIES))
+def test_bad_from_copy_is_one_clear_line(tmp_path, capsys, case):
+    script, files, fragment = BAD_COPIES[case]
+    copy = tmp_path / "copy"
+    for name, content in files.items():
+        (copy / name).parent.mkdir(parents=True, exist_ok=True)
+        getattr(copy / name, "write_bytes" if isinstance(content, bytes) else "write_text")(content)
+    root = tmp_path / "root"
+    assert SCRIPTS[script].main(["--root", str(root), "--from", str(copy), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and fragment in err, err
+    assert not root.exists()
+
+
 def test_failed_rebuild_keeps_the_complete_copy(tmp_path, capsys):
     vert, tri = _vert_tri(1.0)
     good = make_zip(tmp_path / "good.zip", {"cat0.vert": vert, "cat0.tri": tri})
