@@ -114,9 +114,13 @@ def _short(text, limit: int = 160) -> str:
 
 
 def _named(name: str, message: str) -> bool:
-    """Whether `name` occurs in `message` as a word (case-insensitive)."""
-    pattern = r"(?<![A-Za-z0-9_])" + re.escape(name) + r"(?![A-Za-z0-9_])"
-    return re.search(pattern, message, re.IGNORECASE) is not None
+    """Whether `name` (or its singular or plural) occurs in `message` as a word."""
+    forms = {name, name.removesuffix("s"), name + "s"} - {""}
+    for form in forms:
+        pattern = r"(?<![A-Za-z0-9_])" + re.escape(form) + r"(?![A-Za-z0-9_])"
+        if re.search(pattern, message, re.IGNORECASE):
+            return True
+    return False
 
 
 def _describe(value) -> str:
@@ -3269,6 +3273,8 @@ def gen_readonly(rng, count):
         owner = "nodal" if "Segmentation" in name or "nodal" in name else "mesh"
         params = {"obj": name, "attr": "alias", "owner": owner}
         what = f"{name}: the caller's array changed afterwards"
+        if name == "Mesh.to_trimesh":
+            what = "Mesh.to_trimesh(): the trimesh returned can be edited without changing the mesh"
         cases.append((f"read-only: {what}", what, "readonly", params, 30.0))
     return cases[:count]
 
@@ -3806,6 +3812,8 @@ def markdown(records, meta) -> str:
             total[k] += counts[k]
         out.append(_row(category, n, counts))
     out.append(_row("**all**", n_total, total))
+    if meta.get("previous"):
+        out += ["", meta["previous"]]
     if total["audit"]:
         out += ["", f"({total['audit']} cases failed inside the audit itself; listed last.)"]
     out += ["", "## Findings by module", ""]
@@ -3929,11 +3937,12 @@ def main(argv=None) -> int:
         "cpu": _children_cpu() - cpu_start,
         "command": "python benchmarks/audit_inputs.py " + " ".join(argv or sys.argv[1:]),
     }
+    json_path = args.out.with_suffix(".json")
+    meta["previous"] = _previous(json_path)
     report = markdown(records, meta)
     tmp = args.out.with_name(args.out.name + ".tmp")
     tmp.write_text(report)
     tmp.replace(args.out)
-    json_path = args.out.with_suffix(".json")
     json_path.write_text(json.dumps({"meta": meta, "cases": records}, indent=1, default=str))
     print(report.split("## Findings")[0])
     print(f"wrote {args.out} and {json_path}")
@@ -3978,6 +3987,21 @@ def _find_shared_data() -> None:
         if (parent / "shared" / "data").is_dir():
             os.environ["NODALGRAPH_SHARED"] = str(parent / "shared")
             return
+
+
+def _previous(json_path: Path) -> str:
+    """One line on the previous report at `json_path`, for the trend; empty if there is none."""
+    try:
+        previous = json.loads(json_path.read_text())
+        counts = {k: sum(r["result"] == k for r in previous["cases"]) for k in SEVERITY}
+        meta = previous["meta"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return ""
+    shown = ", ".join(f"{counts[k]} {LABEL[k]}" for k in SEVERITY if k != "audit")
+    return (
+        f"The previous run ({meta.get('when')}, {len(previous['cases'])} cases, main at "
+        f"`{_short(meta.get('commit', ''), 60)}`): {shown}."
+    )
 
 
 def _children_cpu() -> float:
