@@ -63,6 +63,7 @@ import numpy as np
 #: Who fixes what (issue 22's helpers): category of a case -> owning module.
 OWNERS = {
     "files": "mesh",
+    "real files": "mesh",
     "mesh arrays": "mesh",
     "shapes and sizes": "mesh",
     "laplacian": "cli",
@@ -78,6 +79,7 @@ OWNERS = {
 #: Share of the cases each category gets.
 SHARES = {
     "files": 0.30,
+    "real files": 0.04,
     "mesh arrays": 0.075,
     "shapes and sizes": 0.035,
     "laplacian": 0.07,
@@ -888,6 +890,97 @@ def gen_files(rng, count):
         summary += f" seed={params['seed']}"
         cases.append((group, summary, "file", params, 20.0))
     return cases[:count] if len(cases) > count else cases
+
+
+REAL_OPS = [
+    "none",
+    "truncate",
+    "delete_line",
+    "count_pm1",
+    "append_line",
+    "token_replace",
+    "face_short",
+    "duplicate_line",
+]
+
+
+def _shared_data():
+    root = os.environ.get("NODALGRAPH_SHARED")
+    return Path(root) / "data" if root else None
+
+
+def _real_files():
+    """Small real meshes of the shared data, in a fixed order (empty when it is missing)."""
+    root = _shared_data()
+    if root is None or not root.is_dir():
+        return []
+    picks = []
+    for folder in ("models/closed", "models/defective"):
+        for path in sorted((root / folder).glob("*")):
+            if (
+                path.suffix.lower() in (".off", ".obj", ".ply", ".stl")
+                and path.stat().st_size < 1_300_000
+            ):
+                picks.append(path)
+    picks += sorted((root / "shrec07_watertight_dev" / "meshes").glob("*.off.gz"))[:12]
+    for pose in ("sumner_cat", "tosca_centaur"):
+        picks += sorted((root / "poses" / pose).glob("*.gz"))[:2]
+    return [str(p.relative_to(root)) for p in picks]
+
+
+def gen_real_files(rng, count):
+    files = _real_files()
+    cases = []
+    for i in range(count if files else 0):
+        rel = files[i % len(files)]
+        op = "none" if i < len(files) else REAL_OPS[1 + int(rng.integers(len(REAL_OPS) - 1))]
+        params = {"file": rel, "op": op, "seed": int(rng.integers(2**31))}
+        group = f"real {Path(rel).name}: {op.replace('_', ' ')}"
+        cases.append((group, f"{rel} {op} seed={params['seed']}", "real_file", params, 60.0))
+    return cases
+
+
+def _real_format(name: str, data: bytes) -> str:
+    suffix = Path(name.lower().removesuffix(".gz")).suffix
+    if suffix == ".ply":
+        head = data[:200]
+        if b"format ascii" in head:
+            return "ply_ascii"
+        return "ply_be" if b"binary_big_endian" in head else "ply_le"
+    if suffix == ".stl":
+        return (
+            "stl_ascii"
+            if data[:84].lstrip().startswith(b"solid") and b"facet" in data
+            else "stl_bin"
+        )
+    return suffix[1:]
+
+
+def run_real_file(ng, judge, params, work: Path):
+    source = _shared_data() / params["file"]
+    data = source.read_bytes()
+    compressed = source.name.lower().endswith(".gz")
+    if compressed:
+        data = gzip.decompress(data)
+    fmt = _real_format(source.name, data)
+    rng = np.random.default_rng(params["seed"])
+    if params["op"] != "none":
+        if fmt in TEXT_FORMATS:
+            data = _apply_text_op(params["op"], data, fmt, rng)
+        else:
+            op = params["op"] if params["op"] in BINARY_OPS else "truncate"
+            data = _apply_binary_op(op, data, fmt, rng)
+    path = work / ("real" + FORMATS[fmt][0] + (".gz" if compressed else ""))
+    path.write_bytes(gzip.compress(data, mtime=0) if compressed else data)
+    expected = file_expectation(ng, fmt, data, False)
+    call = lambda: ng.load_mesh(path)  # noqa: E731
+    if expected["expect"] == "error":
+        result, detail = judge(call, [path.name], expect="error")
+        if result == "wrong":
+            detail += f" (strict reading: {expected['why']})"
+        return result, detail
+    check = _mesh_check(ng, expected["v"], expected["f"], expected["polys"])
+    return judge(call, [path.name], expect=expected["expect"], check=check)
 
 
 def _special_file_cases():
@@ -3584,6 +3677,7 @@ def run_cli(ng, judge, params, work: Path):
 
 HANDLERS = {
     "file": run_file,
+    "real_file": run_real_file,
     "special_file": run_special_file,
     "mesh_array": run_mesh_array,
     "expr_case": run_expr_case,
@@ -3605,6 +3699,7 @@ GENERATORS = {
     "studies": gen_studies,
     "read-only": gen_readonly,
     "command lines": gen_cli,
+    "real files": gen_real_files,
     "files": gen_files,
 }
 
