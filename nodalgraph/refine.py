@@ -24,6 +24,10 @@ from .errors import MeshError, OperatorError
 from .mesh import Mesh
 from .operators.base import Operator
 
+#: Most faces `subdivide` and `lattice_nodes` make (``n**2`` per face): 20 million, whose arrays
+#: and cached topology take several gigabytes; beyond it a run would exhaust memory first.
+MAX_FACES = 20_000_000
+
 
 def local_lattice(n: int) -> np.ndarray:
     """Integer barycentric coordinates of the lattice points of degree `n`, in the local order.
@@ -95,7 +99,8 @@ def lattice_nodes(mesh: Mesh, n: int) -> tuple[np.ndarray, np.ndarray]:
     Raises
     ------
     MeshError
-        `mesh` is not a Mesh or `n` is not an integer >= 1.
+        `mesh` is not a Mesh, `n` is not an integer >= 1, or ``n**2 n_faces`` exceeds
+        `MAX_FACES`.
     """
     n = _check_degree(mesh, n, "lattice_nodes")
     faces, edges = mesh.faces, mesh.edges
@@ -157,7 +162,8 @@ def subdivide(mesh: Mesh, n: int = 3) -> Mesh:
     Raises
     ------
     MeshError
-        `mesh` is not a Mesh or `n` is not an integer >= 1.
+        `mesh` is not a Mesh, `n` is not an integer >= 1, or the result would have more than
+        `MAX_FACES` faces.
     """
     n = _check_degree(mesh, n, "subdivide")
     if n == 1:
@@ -219,8 +225,16 @@ def dof_mesh(operator: Operator) -> tuple[Mesh, np.ndarray]:
 
 
 def _check_degree(mesh, n, where: str) -> int:
+    """`n` as a Python int >= 1 whose refinement of `mesh` stays within `MAX_FACES`."""
     if not isinstance(mesh, Mesh):
         raise MeshError(f"{where}: mesh must be a nodalgraph.Mesh, got {type(mesh).__name__}")
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+    if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
         raise MeshError(f"{where}: n must be an integer >= 1 (segments per edge), got {n!r}")
-    return int(n)
+    n = int(n)
+    if n * n * mesh.n_faces > MAX_FACES:
+        largest = int(np.sqrt(MAX_FACES / mesh.n_faces))
+        raise MeshError(
+            f"{where}: n={n} would split the {mesh.n_faces} faces of {mesh.name} into "
+            f"{n * n * mesh.n_faces} (limit {MAX_FACES}); use n <= {largest}"
+        )
+    return n

@@ -60,6 +60,15 @@ _GRID_SIDES = tuple(
 #: refined whatever the resolution, see _CELLS_PER_RADIUS).
 _MIN_RESOLUTION = 500
 
+#: Largest `resolution`. The sampling grid grows as resolution**1.5 (vertices cover a surface,
+#: nodes fill its bounding box): at 100,000 vertices it holds some 10**7 nodes, a few hundred MB
+#: of float64 per array; ten times more would need tens of gigabytes.
+MAX_RESOLUTION = 100_000
+
+#: Most vertices a collection may hold in total (``n_per_class * classes * resolution``): 50
+#: million, a few gigabytes of meshes with their cached topology.
+MAX_COLLECTION_VERTICES = 50_000_000
+
 
 # --- implicit primitives over points q of shape (n, 3) -------------------------------------
 
@@ -621,6 +630,14 @@ def _is_int(value) -> bool:
     return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
 
 
+def _check_count(value, argument: str, minimum: int) -> int:
+    """`value` as a Python int >= `minimum`, or a MeshError naming the argument."""
+    if not _is_int(value) or int(value) < minimum:
+        shown = int(value) if _is_int(value) else repr(value)
+        raise MeshError(f"{argument}: expected an int >= {minimum}, got {shown}")
+    return int(value)
+
+
 def _check_seed(random_state, argument: str = "random_state") -> int:
     if random_state is None:
         return int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(1))
@@ -631,20 +648,27 @@ def _check_seed(random_state, argument: str = "random_state") -> int:
             f"{argument}: expected a non-negative int, None or a numpy Generator, got "
             f"{random_state!r}"
         )
+    random_state = int(random_state)
     if random_state < 0:
         raise MeshError(f"{argument}: must be >= 0, got {random_state}")
-    return int(random_state)
+    return random_state
 
 
 def _check_resolution(resolution) -> int:
     if not _is_int(resolution):
         raise MeshError(f"resolution: expected an int (vertices per model), got {resolution!r}")
+    resolution = int(resolution)
     if resolution < _MIN_RESOLUTION:
         raise MeshError(
             f"resolution: must be >= {_MIN_RESOLUTION} vertices per model (thinner grids lose "
             f"the limbs and handles), got {resolution}"
         )
-    return int(resolution)
+    if resolution > MAX_RESOLUTION:
+        raise MeshError(
+            f"resolution: must be <= {MAX_RESOLUTION} vertices per model (the sampling grid "
+            f"grows as resolution**1.5 and would not fit in memory), got {resolution}"
+        )
+    return resolution
 
 
 def _build(class_name: str, seed: int, index: int, resolution: int) -> Mesh:
@@ -683,7 +707,7 @@ def synthetic_shape(
     index : int
         Which model of the class.
     resolution : int
-        Mean target number of vertices (at least 500); each model's target is drawn in
+        Mean target number of vertices (500 to `MAX_RESOLUTION`); each model's target is drawn in
         [0.65, 1.35] times it, and thin families (limbs, handles) get finer grids so that every
         tube is resolved.
 
@@ -696,14 +720,13 @@ def synthetic_shape(
     Raises
     ------
     MeshError
-        Unknown class, negative seed or index, resolution below 500.
+        Unknown class, negative seed or index, resolution outside 500..`MAX_RESOLUTION`.
     RuntimeError
         No valid mesh in 6 draws (a bug of the family; about 1 figure in 100 needs a second).
     """
     _check_class(class_name, "class_name")
-    if not _is_int(index) or index < 0:
-        raise MeshError(f"index: expected an int >= 0, got {index!r}")
-    return _build(class_name, _check_seed(random_state), int(index), _check_resolution(resolution))
+    index = _check_count(index, "index", 0)
+    return _build(class_name, _check_seed(random_state), index, _check_resolution(resolution))
 
 
 @dataclass(frozen=True, eq=False)
@@ -774,10 +797,10 @@ def synthetic_collection(
     ------
     MeshError
         Unknown or repeated class names, an empty class list, ``n_per_class < 1``, a negative
-        seed, resolution below 500.
+        seed, resolution outside 500..`MAX_RESOLUTION`, or more than `MAX_COLLECTION_VERTICES`
+        vertices in all.
     """
-    if not _is_int(n_per_class) or n_per_class < 1:
-        raise MeshError(f"n_per_class: expected an int >= 1, got {n_per_class!r}")
+    n_per_class = _check_count(n_per_class, "n_per_class", 1)
     if classes is None:
         classes = tuple(_FAMILIES)
     elif isinstance(classes, str):
@@ -790,8 +813,15 @@ def synthetic_collection(
         raise MeshError(f"classes: each class may appear once, repeated: {repeated}")
     seed = _check_seed(random_state)
     resolution = _check_resolution(resolution)
-    meshes = tuple(_build(c, seed, i, resolution) for c in classes for i in range(int(n_per_class)))
-    labels = np.repeat(np.arange(len(classes)), int(n_per_class))
+    total = n_per_class * len(classes) * resolution
+    if total > MAX_COLLECTION_VERTICES:
+        raise MeshError(
+            f"n_per_class: {n_per_class} models of {len(classes)} classes at resolution "
+            f"{resolution} make about {total} vertices (limit {MAX_COLLECTION_VERTICES}); ask "
+            "for fewer models or a lower resolution"
+        )
+    meshes = tuple(_build(c, seed, i, resolution) for c in classes for i in range(n_per_class))
+    labels = np.repeat(np.arange(len(classes)), n_per_class)
     labels.setflags(write=False)
     return SyntheticCollection(
         meshes=meshes,
@@ -829,27 +859,39 @@ def write_collection(
     Raises
     ------
     MeshError
-        `collection` is not a SyntheticCollection, or an unknown `file_format`.
+        `collection` is not a SyntheticCollection, an unknown `file_format`, or a `folder` that
+        is not a path or cannot be written.
     """
     if not isinstance(collection, SyntheticCollection):
         raise MeshError(
             f"collection: expected a SyntheticCollection (from synthetic_collection), got "
             f"{type(collection).__name__}"
         )
-    if file_format not in ("off", "ply"):
+    if not isinstance(file_format, str) or file_format not in ("off", "ply"):
         raise MeshError(f"file_format: expected 'off' or 'ply', got {file_format!r}")
-    folder = Path(os.fspath(folder))
-    (folder / "meshes").mkdir(parents=True, exist_ok=True)
+    try:
+        folder = Path(os.fspath(folder))
+    except TypeError:
+        raise MeshError(
+            f"folder: expected a str or os.PathLike naming a folder, got {type(folder).__name__}"
+        ) from None
     rows = []
-    for mesh, model_id, class_name in zip(
-        collection.meshes, collection.model_ids, collection.model_classes, strict=True
-    ):
-        relative = f"meshes/{model_id}.{file_format}"
-        mesh.to_trimesh().export(folder / relative, file_type=file_format)
-        rows.append((model_id, relative, class_name))
-    labels = folder / "labels.csv"
-    with labels.open("w", newline="") as handle:
-        writer = csv.writer(handle, lineterminator="\n")
-        writer.writerow(("model_id", "file", "class_name"))
-        writer.writerows(rows)
+    try:
+        (folder / "meshes").mkdir(parents=True, exist_ok=True)
+        for mesh, model_id, class_name in zip(
+            collection.meshes, collection.model_ids, collection.model_classes, strict=True
+        ):
+            relative = f"meshes/{model_id}.{file_format}"
+            mesh.to_trimesh().export(folder / relative, file_type=file_format)
+            rows.append((model_id, relative, class_name))
+        labels = folder / "labels.csv"
+        with labels.open("w", newline="") as handle:
+            writer = csv.writer(handle, lineterminator="\n")
+            writer.writerow(("model_id", "file", "class_name"))
+            writer.writerows(rows)
+    except OSError as exc:
+        raise MeshError(
+            f"folder: cannot write the collection into {str(folder)!r} ({exc.strerror or exc}); "
+            "choose a writable folder"
+        ) from None
     return labels

@@ -228,10 +228,44 @@ def test_bad_t_type(t):
         ng.laplacian(ng.icosphere(1), "belkin", t=t)
 
 
-@pytest.mark.parametrize("cutoff", [0.0, 1.0, 2.0, -1e-8])
-def test_bad_cutoff(cutoff):
-    with pytest.raises(ng.OperatorError, match="belkin option cutoff must be positive and below 1"):
+@pytest.mark.parametrize(
+    ("cutoff", "match"),
+    [(0.0, "finite, got 0.0"), (-1e-8, "finite"), (1.0, "below 1, got 1.0"), (2.0, "below 1")],
+)
+def test_bad_cutoff(cutoff, match):
+    with pytest.raises(
+        ng.OperatorError, match=f"belkin option cutoff must be positive and {match}"
+    ):
         ng.laplacian(ng.icosphere(1), "belkin", cutoff=cutoff)
+
+
+@pytest.mark.parametrize("t", [12.0, 1e300])
+def test_t_beyond_the_flat_kernel(t):
+    # icosphere(1) spans [-1, 1]^3 up to rounding: squared diagonal 12. There the kernel is at
+    # least exp(-1/4) between any two vertices: it no longer sees the shape.
+    with pytest.raises(ng.OperatorError, match=r"t must be positive and below 12(\.\d+)?, the squ"):
+        ng.laplacian(ng.icosphere(1), "belkin", t=t)
+
+
+@pytest.mark.parametrize("scale", [1e-60, 1e80])
+def test_extreme_scales_give_the_scaled_operator(scale):
+    # S_pw = a_p a_w exp(-d^2 / 4t) / (4 pi t^2) is scale free (areas and t scale as s^2), so
+    # the stiffness is unchanged and the mass scales by s^2; at s = 1e80 t^2 alone would
+    # overflow a float.
+    mesh = _bumpy_sphere()
+    try:
+        scaled = ng.Mesh(mesh.vertices * scale, mesh.faces)
+    except ng.MeshError:
+        pytest.skip(f"meshes scaled by {scale:g} are refused at the boundary")
+    if not np.isfinite(scaled.face_areas).all():
+        pytest.skip(f"Mesh.face_areas overflow at scale {scale:g} (a defect of mesh.py)")
+    op, scaled_op = ng.laplacian(mesh, "belkin"), ng.laplacian(scaled, "belkin")
+    assert scaled_op.parameters["t"] == pytest.approx(scale**2 * op.parameters["t"], rel=1e-13)
+    # Rounding of the scaled coordinates and areas (a few eps each, through exp of O(1) values)
+    # and pairs crossing the cut-off radius (at most cutoff times the largest weight).
+    bound = (1e3 * EPS + op.parameters["cutoff"]) * abs(op.stiffness).max()
+    assert abs(scaled_op.stiffness - op.stiffness).max() <= bound
+    assert np.allclose(scaled_op.mass.diagonal() / scale**2, op.mass.diagonal(), rtol=1e3 * EPS)
 
 
 def test_unknown_option():

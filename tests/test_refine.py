@@ -122,7 +122,7 @@ def test_subdivide_once_is_identity():
     assert subdivide(mesh, 1) is mesh
 
 
-@pytest.mark.parametrize("n", [0, -1, 1.5, True, "3"])
+@pytest.mark.parametrize("n", [0, -1, 1.5, True, "3", np.bool_(True), np.float64(2.0), np.int8(-1)])
 def test_bad_n(n):
     with pytest.raises(MeshError, match="n must be an integer >= 1"):
         subdivide(ng.icosphere(0), n)
@@ -131,6 +131,27 @@ def test_bad_n(n):
 def test_bad_mesh():
     with pytest.raises(MeshError, match="mesh must be a nodalgraph.Mesh"):
         subdivide(np.zeros((3, 3)), 2)
+
+
+@pytest.mark.parametrize("n", [np.int64(3), np.uint8(3), np.int8(3)])
+def test_numpy_integers_are_their_values(n):
+    mesh = ng.icosphere(1)
+    expected = subdivide(mesh, 3)
+    refined = subdivide(mesh, n)
+    assert np.array_equal(refined.vertices, expected.vertices)
+    assert np.array_equal(refined.faces, expected.faces)
+    positions, nodes = lattice_nodes(mesh, n)
+    assert positions.shape == (expected.n_vertices, 3) and nodes.shape == (mesh.n_faces, 10)
+
+
+@pytest.mark.parametrize("n", [10**4, np.uint64(2**63), 2**70])
+def test_absurd_n_is_refused_before_allocating(n):
+    # icosphere(1) has 80 faces: n = 500 makes 20 million, the limit.
+    mesh = ng.icosphere(1)
+    with pytest.raises(MeshError, match=r"into \d+ \(limit 20000000\); use n <= 500"):
+        subdivide(mesh, n)
+    with pytest.raises(MeshError, match=r"limit 20000000"):
+        lattice_nodes(mesh, n)
 
 
 def _lagrange_like(mesh: ng.Mesh, p: int) -> Operator:

@@ -246,6 +246,16 @@ def test_write_collection_round_trips(tmp_path, file_format):
         (lambda: synthetic_shape("torus", index=-2), "index"),
         (lambda: synthetic_shape("torus", resolution=100), "resolution: must be >= 500"),
         (lambda: write_collection([], "/tmp/never"), "expected a SyntheticCollection"),
+        (lambda: synthetic_shape("torus", resolution=10**9), "resolution: must be <= 100000"),
+        (lambda: synthetic_shape("torus", resolution=np.int64(10**18)), "must be <= 100000"),
+        (lambda: synthetic_shape("torus", resolution=np.uint8(200)), "must be >= 500 .* got 200"),
+        (lambda: synthetic_shape("torus", index=np.bool_(True)), "index: expected an int"),
+        (lambda: synthetic_shape("torus", resolution=True), "resolution: expected an int"),
+        (
+            lambda: synthetic_collection(10**9),
+            r"n_per_class: 1000000000 models of 12 classes .* \(limit 50000000\)",
+        ),
+        (lambda: synthetic_collection(np.int8(-3)), "n_per_class: expected an int >= 1, got -3"),
     ],
 )
 def test_bad_arguments_raise_clear_errors(call, message):
@@ -254,9 +264,28 @@ def test_bad_arguments_raise_clear_errors(call, message):
 
 
 def test_bad_file_format(tmp_path, collection):
-    with pytest.raises(ng.MeshError, match="file_format"):
-        write_collection(collection, tmp_path, file_format="stl")
+    for file_format in ("stl", ["off"], None):
+        with pytest.raises(ng.MeshError, match="file_format"):
+            write_collection(collection, tmp_path, file_format=file_format)
     assert not (tmp_path / "meshes").exists()
+
+
+def test_bad_folder(tmp_path, collection):
+    with pytest.raises(ng.MeshError, match="folder: expected a str or os.PathLike .* got NoneType"):
+        write_collection(collection, None)
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    with pytest.raises(ng.MeshError, match="folder: cannot write the collection into .*a_file"):
+        write_collection(collection, a_file / "collection")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_numpy_integers_are_their_values():
+    plain = synthetic_shape("capsule", 3, index=1, resolution=600)
+    numpy = synthetic_shape("capsule", np.uint64(3), index=np.int8(1), resolution=np.int32(600))
+    assert numpy.name == plain.name == "capsule_001"
+    assert np.array_equal(numpy.vertices, plain.vertices)
+    assert np.array_equal(numpy.faces, plain.faces)
 
 
 def test_picture_of_one_model_per_class(tmp_path, collection):

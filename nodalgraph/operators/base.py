@@ -8,9 +8,11 @@ operators live in the sibling modules and register themselves here by name.
 
 from __future__ import annotations
 
+import inspect
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -159,8 +161,15 @@ class Operator:
     eigenvector_scaling : ndarray or None
         For operators solved in a symmetrised form (Levy-Vallet), the eigenvectors ``y`` of
         ``(A, B)`` are mapped back to function values by ``f = eigenvector_scaling * y``.
-    parameters : dict
-        Options the builder used (e.g. Belkin's ``t``), defaults filled in.
+    parameters : mapping
+        Options the builder used (e.g. Belkin's ``t``), defaults filled in; read-only.
+
+    Notes
+    -----
+    An operator is a value: every array it holds is read-only, the ``data``, ``indices`` and
+    ``indptr`` of its sparse matrices included, so that no later step can change it into another
+    operator by writing into it. Arithmetic on the matrices makes new ones as usual; to edit one,
+    copy it first (``op.stiffness.copy()``).
     """
 
     kind: str
@@ -175,7 +184,7 @@ class Operator:
     boundary_dofs: np.ndarray
     semidefinite: bool = True
     eigenvector_scaling: np.ndarray | None = None
-    parameters: dict[str, Any] = field(default_factory=dict)
+    parameters: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
 
     @property
     def n_dofs(self) -> int:
@@ -185,10 +194,13 @@ class Operator:
     def free_dofs(self) -> np.ndarray:
         """DOFs the eigenproblem is solved on: all but the boundary ones under Dirichlet."""
         if self.boundary != "dirichlet":
-            return np.arange(self.n_dofs)
-        free = np.ones(self.n_dofs, dtype=bool)
-        free[self.boundary_dofs] = False
-        return np.flatnonzero(free)
+            free = np.arange(self.n_dofs)
+        else:
+            mask = np.ones(self.n_dofs, dtype=bool)
+            mask[self.boundary_dofs] = False
+            free = np.flatnonzero(mask)
+        free.setflags(write=False)
+        return free
 
     @property
     def function_mass(self) -> sp.csr_matrix:
@@ -201,7 +213,7 @@ class Operator:
         if self.eigenvector_scaling is None:
             return self.mass
         inverse = sp.diags(1.0 / self.eigenvector_scaling)
-        return (inverse @ self.mass @ inverse).tocsr()
+        return _read_only_matrix((inverse @ self.mass @ inverse).tocsr())
 
     def __repr__(self) -> str:
         return (
@@ -256,19 +268,22 @@ def laplacian(
         raise OperatorError(
             f"laplacian: boundary must be one of {BOUNDARY_CONDITIONS}, got {boundary!r}"
         )
+    kind, boundary = str(kind), str(boundary)  # a numpy str_ is stored as a plain str
     spec = _KINDS[kind]
+    known = _options(spec.builder)
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise OperatorError(
+            f"laplacian: {kind!r} got an unknown option {unknown}; its options are "
+            f"{known or 'none'} (see operator_kinds() and the builder's docstring)"
+        )
     if spec.closed_only and not mesh.is_closed:
         raise OperatorError(
             f"laplacian: {kind!r} is defined on closed meshes only, and {mesh.name} has "
             f"{mesh.boundary_edges.shape[0]} boundary edges in {len(mesh.boundary_loops)} "
             "loops; fill the holes or choose another operator (e.g. 'fem_linear')"
         )
-    try:
-        assembly = spec.builder(mesh, **options)
-    except TypeError as exc:
-        if "unexpected keyword" in str(exc):
-            raise OperatorError(f"laplacian: {kind!r} got an unknown option ({exc})") from None
-        raise
+    assembly = spec.builder(mesh, **options)
     condition = "none" if mesh.is_closed else boundary
     if mesh.is_closed and boundary == "dirichlet":
         warnings.warn(
@@ -280,15 +295,19 @@ def laplacian(
         )
     stiffness = sp.csr_matrix(assembly.stiffness)
     mass = sp.csr_matrix(assembly.mass)
-    stiffness.sum_duplicates()
-    mass.sum_duplicates()
     for matrix in (stiffness, mass):
+        matrix.sum_duplicates()
         matrix.sort_indices()
+        _read_only_matrix(matrix)
     dof_positions = np.ascontiguousarray(assembly.dof_positions, dtype=np.float64)
     element_dofs = np.ascontiguousarray(assembly.element_dofs, dtype=np.int64)
     boundary_dofs = np.unique(np.asarray(assembly.boundary_dofs, dtype=np.int64))
-    for array in (dof_positions, element_dofs, boundary_dofs):
-        array.setflags(write=False)
+    scaling = assembly.eigenvector_scaling
+    if scaling is not None:
+        scaling = np.array(scaling, dtype=np.float64)
+    for array in (dof_positions, element_dofs, boundary_dofs, scaling):
+        if array is not None:
+            array.setflags(write=False)
     if condition == "dirichlet" and boundary_dofs.size == dof_positions.shape[0]:
         raise OperatorError(
             f"laplacian: every DOF of {mesh.name} lies on the boundary; Dirichlet conditions "
@@ -306,6 +325,18 @@ def laplacian(
         lumped=spec.lumped,
         boundary_dofs=boundary_dofs,
         semidefinite=spec.semidefinite,
-        eigenvector_scaling=assembly.eigenvector_scaling,
-        parameters=dict(assembly.parameters or {}),
+        eigenvector_scaling=scaling,
+        parameters=MappingProxyType(dict(assembly.parameters or {})),
     )
+
+
+def _options(builder: Callable) -> list[str]:
+    """The keyword options of an operator builder: its parameters after the mesh."""
+    return list(inspect.signature(builder).parameters)[1:]
+
+
+def _read_only_matrix(matrix: sp.csr_matrix) -> sp.csr_matrix:
+    """`matrix` with its data, indices and indptr arrays made read-only (in place)."""
+    for array in (matrix.data, matrix.indices, matrix.indptr):
+        array.setflags(write=False)
+    return matrix

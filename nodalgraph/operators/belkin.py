@@ -37,15 +37,23 @@ DEFAULT_CUTOFF = 1e-8
 MAX_PAIRS = 50_000_000
 
 
-def _positive_option(name: str, value, upper: float = math.inf) -> float:
-    """`value` as a float in (0, upper), or an OperatorError naming the option."""
-    if isinstance(value, bool) or not isinstance(value, Real):
+def _positive_option(name: str, value, upper: float = math.inf, why: str = "") -> float:
+    """`value` as a float in (0, upper), or an OperatorError naming the option.
+
+    Python and NumPy reals are accepted (``np.float32(0.1)`` is 0.1 in float32, widened), bools
+    are not: ``t=True`` is a mistake, not 1.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real):
         raise OperatorError(f"laplacian: belkin option {name} must be a real number, got {value!r}")
     value = float(value)
-    if not (math.isfinite(value) and 0.0 < value < upper):
-        bound = "finite" if upper == math.inf else f"below {upper:g}"
+    if not (math.isfinite(value) and value > 0.0):
         raise OperatorError(
-            f"laplacian: belkin option {name} must be positive and {bound}, got {value!r}"
+            f"laplacian: belkin option {name} must be positive and finite, got {value!r}"
+        )
+    if value >= upper:
+        raise OperatorError(
+            f"laplacian: belkin option {name} must be positive and below {upper:g}{why}, got "
+            f"{value!r}"
         )
     return value
 
@@ -113,13 +121,23 @@ def belkin(mesh: Mesh, t: float | None = None, cutoff: float = DEFAULT_CUTOFF) -
     Raises
     ------
     OperatorError
-        `t` not a positive finite number, `cutoff` not in (0, 1), a neighbourhood so wide that
+        `t` not a positive finite number below the squared diagonal of the mesh's bounding box
+        (where the kernel is nearly flat over the whole mesh: at least ``exp(-1/4)`` between
+        any two vertices, so the operator no longer sees the geometry), `cutoff` not in
+        (0, 1), a neighbourhood so wide that
         it would hold more than `MAX_PAIRS` vertex pairs (pass a smaller `t`), or so narrow that
         a vertex has no neighbour in it (pass a larger `t`).
     """
+    extent = np.ptp(mesh.vertices, axis=0)
+    flat = float(extent @ extent)
     if t is None:
         t = T_EDGE_FACTOR * mesh.mean_edge_length**2
-    t = _positive_option("t", t)
+    t = _positive_option(
+        "t",
+        t,
+        upper=flat,
+        why=", the squared diagonal of the bounding box (the kernel would be flat over the mesh)",
+    )
     cutoff = _positive_option("cutoff", cutoff, upper=1.0)
     radius = math.sqrt(4.0 * t * math.log(1.0 / cutoff))
     tree = cKDTree(mesh.vertices)
@@ -137,7 +155,10 @@ def belkin(mesh: Mesh, t: float | None = None, cutoff: float = DEFAULT_CUTOFF) -
     squared = np.einsum("ij,ij->i", difference, difference)
     del difference
     areas = barycentric_vertex_areas(mesh)
-    weights = areas[first] * areas[second] * np.exp(-squared / (4.0 * t)) / (4.0 * math.pi * t**2)
+    # a_p a_w / t^2 as (a_p / t)(a_w / t): areas and t both scale as length^2, so each factor is
+    # of order one on a mesh of any scale (t**2 overflows for meshes scaled by 1e80).
+    relative = areas / t
+    weights = relative[first] * relative[second] * np.exp(-squared / (4.0 * t)) / (4.0 * math.pi)
     n = mesh.n_vertices
     upper = sp.coo_matrix((weights, (first, second)), shape=(n, n)).tocsr()
     similarity = (upper + upper.T).tocsr()
