@@ -22,6 +22,7 @@ Ctrl-C leaves nothing behind, and nothing is written before every argument has b
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import os
 import secrets
@@ -121,9 +122,9 @@ def int_at_least(minimum: int, maximum: int | None = None) -> Callable[[str], in
 def folder_path(text: str) -> Path:
     """An argparse ``type=`` for a folder to write into: its shape is checked, nothing written.
 
-    Refused: the empty string; an existing file; a path under a file. Whether the folder can
-    really be written is found out by `StagedFolder` (or `writable_folder`) once every argument
-    has been checked.
+    Refused: the empty string; an existing file; a path under a file; a path the system cannot
+    hold (a name longer than the file system allows). Whether the folder can really be written
+    is found out by `StagedFolder` (or `writable_folder`) once every argument has been checked.
 
     Parameters
     ----------
@@ -136,11 +137,22 @@ def folder_path(text: str) -> Path:
     if not text.strip():
         raise argparse.ArgumentTypeError("must name a folder, got an empty string")
     path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text} is a file, not a folder")
-    base = _existing_ancestor(path)
-    if not base.is_dir():
-        raise argparse.ArgumentTypeError(f"cannot make {text}: {base} is a file, not a folder")
+    try:
+        if path.exists() and not path.is_dir():
+            raise argparse.ArgumentTypeError(f"{text} is a file, not a folder")
+        base = _existing_ancestor(path)
+        if not base.is_dir():
+            raise argparse.ArgumentTypeError(f"cannot make {text}: {base} is a file, not a folder")
+        longest = os.pathconf(base, "PC_NAME_MAX")
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"cannot use {text}: {exc.strerror}") from None
+    missing = Path(os.path.abspath(path)).relative_to(base).parts
+    too_long = [name for name in missing if len(os.fsencode(name)) > longest]
+    if too_long:
+        raise argparse.ArgumentTypeError(
+            f"cannot make {text}: the name {too_long[0][:40]}... is longer than the {longest} "
+            "bytes a file name may have there"
+        )
     return path
 
 
@@ -235,11 +247,20 @@ class StagedFolder:
         return False
 
     def _commit(self) -> None:
-        if not self.out.exists():
+        if self.out.exists():
+            _merge(self.path, self.out)
+            return
+        made = [folder for folder in self.out.parents if not folder.exists()]
+        try:
             self.out.parent.mkdir(parents=True, exist_ok=True)
             os.replace(self.path, self.out)
-            return
-        _merge(self.path, self.out)
+        except OSError as exc:
+            for folder in made:  # deepest first
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
+            raise UsageError(
+                f"{self.option} {self._given}: cannot make it ({exc.strerror}); nothing was kept"
+            ) from None
 
 
 def _merge(source: Path, target: Path) -> None:

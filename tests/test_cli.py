@@ -49,6 +49,8 @@ BAD_ARGUMENTS = [
     (demo, "nodalgraph-demo", ["--shape", "teapot"], "argument --shape"),
     (demo, "nodalgraph-demo", ["--kind", "nope"], "argument --kind"),
     (demo, "nodalgraph-demo", ["--out", ""], "argument --out"),
+    (demo, "nodalgraph-demo", ["--out", "x" * 300], "File name too long"),
+    (demo, "nodalgraph-demo", ["--out", f"a/{'x' * 300}/b", *QUICK_DEMO], "is longer than"),
     (demo, "nodalgraph-demo", ["--frobnicate"], "unrecognized arguments: --frobnicate"),
     (validation, "nodalgraph-validation", ["--kinds", "nope"], "argument --kinds"),
     (validation, "nodalgraph-validation", ["--kinds"], "argument --kinds"),
@@ -70,7 +72,7 @@ BAD_ARGUMENTS = [
 @pytest.mark.parametrize(
     ("main", "prog", "argv", "fragment"),
     BAD_ARGUMENTS,
-    ids=[f"{prog}{' '.join(argv)}" for _, prog, argv, _ in BAD_ARGUMENTS],
+    ids=[f"{prog}{' '.join(argv)}"[:60] for _, prog, argv, _ in BAD_ARGUMENTS],
 )
 def test_bad_argument_is_one_line_exit_2_and_nothing_written(
     tmp_path, monkeypatch, capsys, main, prog, argv, fragment

@@ -6,7 +6,6 @@ DIR all at once when the studies have run (see `nodalgraph.cli` for the exit sta
 
 from __future__ import annotations
 
-import json
 import os
 
 from ..cli import (
@@ -82,11 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     with StagedFolder(args.out) as staged:
         results = make_figures(staged.path, small=args.small, data=root, cache_dir=cache, only=only)
         files = [staged.final(path) for path in results.files]
-        # results.json lists the files where they end up, not where they were staged.
-        summary = staged.path / "results.json"
-        stored = json.loads(summary.read_text())
-        stored["files"] = [str(path) for path in files]
-        summary.write_text(json.dumps(stored, indent=1))
+        summary = staged.path / "results.json"  # lists the files relative to the folder
     for path in files:
         print(path)
     if "psb" in results.tables:
