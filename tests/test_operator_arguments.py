@@ -222,6 +222,7 @@ def test_every_array_of_an_operator_is_read_only(kind):
     ("options", "match"),
     [
         ({"t": 1e300}, r"belkin option t must be positive and below 12"),
+        ({"t": 10**400}, r"belkin option t must be positive and finite, got inf"),
         ({"t": -1}, "belkin option t must be positive and finite"),
         ({"t": math.nan}, "belkin option t must be positive and finite"),
         ({"t": "x"}, "belkin option t must be a real number, got 'x'"),
@@ -243,3 +244,37 @@ def test_numpy_scalars_are_their_values():
             _same_operator(op, plain)
         else:
             assert op.parameters["cutoff"] == float(np.float16(1e-6))
+
+
+#: How each kind's matrices scale when the mesh is scaled by s: stiffness by s**a, mass by s**b
+#: (cotangent weights are angles, areas scale as s**2; Levy's forms divide by the areas).
+SCALING = {
+    "graph": (0, 0),
+    "pinkall_polthier": (0, 0),
+    "levy": (-2, 0),
+    "levy_vallet": (-2, 0),
+}
+
+
+@pytest.mark.parametrize("scale", [1e-60, 1e80, 1e150])
+@pytest.mark.parametrize("kind", KINDS)
+def test_extreme_scales_give_the_scaled_operator_or_ask_to_rescale(kind, scale):
+    mesh = CLOSED
+    try:
+        scaled = ng.Mesh(mesh.vertices * scale, mesh.faces)
+    except ng.MeshError:
+        return  # refused at the boundary: a clear answer too
+    try:
+        operator = ng.laplacian(scaled, kind)
+    except ng.OperatorError as error:
+        assert "rescale the mesh" in str(error)
+        return
+    reference = ng.laplacian(mesh, kind)
+    a, b = SCALING.get(kind, (0, 2))
+    # Rounding of the scaled coordinates through the formulas: a few hundred eps; Belkin's
+    # pairs may cross the cut-off radius, each at most cutoff times the largest weight.
+    rtol = 1e3 * np.finfo(float).eps + (reference.parameters.get("cutoff", 0.0))
+    for name, power in (("stiffness", a), ("mass", b)):
+        got = getattr(operator, name) * float(scale) ** -power
+        expected = getattr(reference, name)
+        assert abs(got - expected).max() <= rtol * abs(expected).max(), name

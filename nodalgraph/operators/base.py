@@ -248,7 +248,9 @@ def laplacian(
     Raises
     ------
     OperatorError
-        Unknown kind, unknown boundary condition or option, or a mesh the operator cannot handle.
+        Unknown kind, unknown boundary condition or option, or a mesh the operator cannot handle
+        (among them meshes whose coordinates are so large or small that areas overflow or
+        vanish in double precision).
 
     Warns
     -----
@@ -270,6 +272,12 @@ def laplacian(
         )
     kind, boundary = str(kind), str(boundary)  # a numpy str_ is stored as a plain str
     spec = _KINDS[kind]
+    if not np.isfinite(mesh.face_areas).all():
+        raise OperatorError(
+            f"laplacian: face areas of {mesh.name} overflow double precision (coordinates up to "
+            f"{np.abs(mesh.vertices).max():.3g}); rescale the mesh first (eigenvalues scale as "
+            "1/s**2 when the mesh is scaled by s)"
+        )
     known = _options(spec.builder)
     unknown = sorted(set(options) - set(known))
     if unknown:
@@ -295,10 +303,22 @@ def laplacian(
         )
     stiffness = sp.csr_matrix(assembly.stiffness)
     mass = sp.csr_matrix(assembly.mass)
-    for matrix in (stiffness, mass):
+    for name, matrix in (("stiffness", stiffness), ("mass", mass)):
         matrix.sum_duplicates()
         matrix.sort_indices()
         _read_only_matrix(matrix)
+        if not np.isfinite(matrix.data).all():
+            raise OperatorError(
+                f"laplacian: the {name} of {kind!r} on {mesh.name} has NaN or infinite entries "
+                "(the coordinates are too large or too small for double precision); rescale the "
+                "mesh first"
+            )
+    if not (mass.diagonal() > 0).all():
+        raise OperatorError(
+            f"laplacian: the mass of {kind!r} on {mesh.name} has "
+            f"{np.count_nonzero(~(mass.diagonal() > 0))} diagonal entries that are not positive "
+            "(vanishing areas at the scale of the coordinates); rescale the mesh first"
+        )
     dof_positions = np.ascontiguousarray(assembly.dof_positions, dtype=np.float64)
     element_dofs = np.ascontiguousarray(assembly.element_dofs, dtype=np.int64)
     boundary_dofs = np.unique(np.asarray(assembly.boundary_dofs, dtype=np.int64))

@@ -45,7 +45,10 @@ def _positive_option(name: str, value, upper: float = math.inf, why: str = "") -
     """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real):
         raise OperatorError(f"laplacian: belkin option {name} must be a real number, got {value!r}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an int beyond the float range, e.g. 10**400
+        value = math.inf if value > 0 else -math.inf
     if not (math.isfinite(value) and value > 0.0):
         raise OperatorError(
             f"laplacian: belkin option {name} must be positive and finite, got {value!r}"
