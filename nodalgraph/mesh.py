@@ -71,10 +71,8 @@ class Mesh:
 
     def __post_init__(self):
         vertices, faces = _as_arrays(self.vertices, self.faces, self.name)
-        vertices.setflags(write=False)
-        faces.setflags(write=False)
-        object.__setattr__(self, "vertices", vertices)
-        object.__setattr__(self, "faces", faces)
+        object.__setattr__(self, "vertices", _read_only(vertices))
+        object.__setattr__(self, "faces", _read_only(faces))
         _validate(self)
 
     @classmethod
@@ -283,19 +281,80 @@ class Mesh:
         return self.n_vertices - self.n_edges + self.n_faces
 
     @property
-    def genus(self) -> float:
-        """(2 c - chi - b) / 2 for c components, b boundary loops (integer when orientable)."""
-        return (2 * self.n_components - self.euler_characteristic - len(self.boundary_loops)) / 2
+    def genus(self) -> int:
+        """The genus of the surface: its handles when orientable, its cross-caps when not.
+
+        With c components, b boundary loops and Euler characteristic chi, a closed or bounded
+        surface has chi = 2 c - 2 g - b when orientable (g handles) and chi = 2 c - k - b when
+        not (k cross-caps: the non-orientable genus; a Moebius strip has k = 1, a Klein bottle
+        k = 2). Orientable meshes report g = (2 c - chi - b) / 2; non-orientable ones report
+        k = 2 c - chi - b, in which an orientable component of genus g counts as 2 g (the
+        classification's identity: a handle and a cross-cap make three cross-caps). See
+        `is_orientable`. (Massey, *Algebraic Topology: An Introduction*, 1967, ch. 1.)
+        """
+        deficit = 2 * self.n_components - self.euler_characteristic - len(self.boundary_loops)
+        return deficit // 2 if self.is_orientable else deficit
+
+    @cached_property
+    def _orientation_classes(self) -> np.ndarray:
+        """Label of each face and of its flip, shape (2, n_faces), in the orientation cover.
+
+        Node f is face f as wound, node n_faces + f the same face flipped; two faces on an edge
+        join as wound when they traverse the edge in opposite directions, each with the other's
+        flip when they traverse it the same way. A component of faces is orientable iff no face
+        ends up joined to its own flip (the orientation double cover is disconnected there).
+        """
+        n = self.n_faces
+        sides = self._edge_sides[self.edge_face_counts == 2]
+        a, b = sides[:, 0] // 3, sides[:, 1] // 3
+        same_way = self._half_edges[sides[:, 0], 0] == self._half_edges[sides[:, 1], 0]
+        rows = np.concatenate([a, a + n])
+        cols = np.concatenate([np.where(same_way, b + n, b), np.where(same_way, b, b + n)])
+        graph = sp.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(2 * n, 2 * n))
+        labels = connected_components(graph, directed=False)[1]
+        return _read_only(labels.astype(np.int64).reshape(2, n))
+
+    @cached_property
+    def is_orientable(self) -> bool:
+        """Whether every component can have its faces wound consistently (not a Moebius strip)."""
+        labels = self._orientation_classes
+        return bool(np.all(labels[0] != labels[1]))
+
+    @cached_property
+    def is_consistently_oriented(self) -> bool:
+        """Whether the two faces at every interior edge traverse it in opposite directions."""
+        return self.misoriented_edges.shape[0] == 0
+
+    @cached_property
+    def _faces_to_flip(self) -> np.ndarray:
+        """Faces whose flip orients every orientable component consistently, sorted.
+
+        Of the two consistent orientations of a component, the one keeping the larger area as
+        wound (ties: keeping the lowest face) flips the fewest faces that are probably wrong.
+        Non-orientable components have no consistent orientation and are left as they are.
+        """
+        labels = self._orientation_classes
+        kept, flipped = labels[0], labels[1]
+        area = np.bincount(kept, weights=self.face_areas, minlength=2 * self.n_faces)
+        lowest = np.full(2 * self.n_faces, self.n_faces)
+        np.minimum.at(lowest, kept, np.arange(self.n_faces))
+        minority = (area[kept] < area[flipped]) | (
+            (area[kept] == area[flipped]) & (lowest[kept] > lowest[flipped])
+        )
+        return _read_only(np.flatnonzero(minority & (kept != flipped)))
 
     @cached_property
     def face_areas(self) -> np.ndarray:
         """Area of each face, shape (n_faces,)."""
-        return _read_only(0.5 * np.linalg.norm(self._face_cross, axis=1))
+        # hypot, not a sum of squares: the squares of a 1e80-sized mesh's cross products overflow.
+        c = self._face_cross
+        return _read_only(0.5 * np.hypot(np.hypot(c[:, 0], c[:, 1]), c[:, 2]))
 
     @cached_property
     def _face_cross(self) -> np.ndarray:
         p = self.vertices[self.faces]
-        return _read_only(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
+        with np.errstate(over="ignore", invalid="ignore"):  # refused by _check_scale
+            return _read_only(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
 
     @property
     def area(self) -> float:
@@ -332,7 +391,7 @@ class Mesh:
         return (
             f"Mesh({self.name!r}, n_vertices={self.n_vertices}, n_faces={self.n_faces}, "
             f"components={self.n_components}, boundary_loops={len(self.boundary_loops)}, "
-            f"genus={self.genus:g})"
+            f"genus={self.genus}, orientable={self.is_orientable})"
         )
 
 
@@ -374,8 +433,13 @@ class VertexRings:
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
+    """A read-only view of a read-only `array`: its flag cannot be turned back on either."""
+    if not array.flags.owndata:
+        array = array.copy()  # a view's base could otherwise still be written, or unlocked
     array.setflags(write=False)
-    return array
+    view = array.view()
+    view.setflags(write=False)
+    return view
 
 
 def _distances_to_tail(successor: np.ndarray) -> np.ndarray:
@@ -536,32 +600,84 @@ def _boundary_loops(mesh: Mesh) -> list[np.ndarray]:
     return [_read_only(loop) for loop in np.split(start[members], np.cumsum(sizes)[:-1])]
 
 
-def _as_arrays(vertices, faces, name):
+def _numeric_array(value, name: str, what: str, shape: str) -> np.ndarray:
+    """`value` as a plain real numeric ndarray (a copy), or a MeshError naming `what`.
+
+    Masked arrays are accepted only without masked entries (a mask is never ignored), booleans,
+    strings, objects, complex numbers and ragged nestings are refused: none of them is a
+    coordinate or an index, and a silent conversion would hide the caller's mistake.
+    """
+    if np.ma.isMaskedArray(value):
+        masked = int(np.count_nonzero(np.ma.getmaskarray(value)))
+        if masked:
+            raise MeshError(
+                f"{name}: {what} is a masked array with {masked} masked entries; fill or drop "
+                f"them first (a mesh has no missing {what})"
+            )
+        value = np.ma.getdata(value)
+    if sp.issparse(value):
+        raise MeshError(
+            f"{name}: {what} is a scipy sparse matrix; pass a dense array of shape {shape} "
+            "(.toarray())"
+        )
     try:
-        vertices = np.array(vertices)
-        if np.iscomplexobj(vertices):
-            raise MeshError(f"{name}: vertices must be real coordinates, got complex values")
-        vertices = vertices.astype(np.float64)
+        array = np.array(value)
     except (TypeError, ValueError) as exc:
-        if isinstance(exc, MeshError):
-            raise
-        raise MeshError(f"{name}: vertices are not numeric ({exc})") from None
-    faces_in = np.asarray(faces)
+        raise MeshError(
+            f"{name}: {what} are not numeric: expected real numbers of shape {shape}, got a "
+            f"{type(value).__name__} that is not a rectangular array ({exc})"
+        ) from None
+    kind = array.dtype.kind
+    if kind == "c":
+        role = "coordinates" if what == "vertices" else "indices"
+        raise MeshError(f"{name}: {what} must be real {role}, got complex values")
+    if kind not in "iuf":
+        described = {
+            "b": "booleans",
+            "O": "Python objects (a ragged or mixed sequence?)",
+            "U": "strings",
+            "S": "bytes",
+        }.get(kind, f"dtype {array.dtype}")
+        got = f"a {type(value).__name__}" if array.ndim == 0 else f"an array of {described}"
+        raise MeshError(
+            f"{name}: {what} are not numeric: expected real numbers of shape {shape}, got {got}"
+        )
+    return array
+
+
+def _as_arrays(vertices, faces, name, hint=""):
+    """Validated copies of the vertex and face arrays, as float64 and int64.
+
+    `hint` ends the message of an index out of range.
+    """
+    if not isinstance(name, str):
+        raise MeshError(f"Mesh: name must be a str (quoted in messages), got {type(name).__name__}")
+    vertices = _numeric_array(vertices, name, "vertices", "(n_vertices, 3)")
+    faces_in = _numeric_array(faces, name, "faces", "(n_faces, 3)")
     if vertices.ndim != 2 or vertices.shape[1] != 3:
         raise MeshError(f"{name}: vertices must have shape (n_vertices, 3), got {vertices.shape}")
     if faces_in.ndim != 2 or faces_in.shape[1] != 3:
         raise MeshError(
             f"{name}: faces must have shape (n_faces, 3) (triangles), got {faces_in.shape}"
         )
-    if faces_in.size and not np.issubdtype(faces_in.dtype, np.integer):
-        if not np.all(np.equal(np.mod(faces_in, 1), 0)):
-            raise MeshError(f"{name}: face indices must be integers")
-    limits = np.iinfo(np.int64)
-    if faces_in.size and (faces_in.max() > limits.max or faces_in.min() < limits.min):
+    vertices = vertices.astype(np.float64)
+    if faces_in.dtype.kind == "f":
+        finite = np.isfinite(faces_in)
+        fractional = ~finite | (np.mod(np.where(finite, faces_in, 0), 1) != 0)
+        bad = np.flatnonzero(fractional.any(axis=1))
+        if bad.size:
+            raise MeshError(
+                f"{name}: face indices must be integers, got {faces_in[bad[0]].tolist()} at faces "
+                f"{first_indices(bad)}"
+            )
+    n = vertices.shape[0]
+    if faces_in.size and (faces_in.max() >= n or faces_in.min() < 0):
+        bad = np.flatnonzero(((faces_in < 0) | (faces_in >= n)).any(axis=1))
         raise MeshError(
-            f"{name}: face indices reach {faces_in.max()!r}, outside [0, {vertices.shape[0] - 1}]"
+            f"{name}: {bad.size} faces have vertex indices outside [0, {n - 1}], at faces "
+            f"{first_indices(bad)} (first: {faces_in[bad[0]].tolist()}){hint}"
         )
-    faces = np.array(faces_in, dtype=np.int64)
+    faces = faces_in.astype(np.int64)
     if vertices.shape[0] < 3 or faces.shape[0] < 1:
         raise MeshError(
             f"{name}: a mesh needs at least 3 vertices and 1 face, got "
@@ -580,18 +696,13 @@ def _validate(mesh: Mesh) -> None:
             f"{name}: {bad.size} vertices have NaN or infinite coordinates, at vertices "
             f"{first_indices(bad)}"
         )
-    bad = np.flatnonzero(((f < 0) | (f >= n)).any(axis=1))
-    if bad.size:
-        raise MeshError(
-            f"{name}: {bad.size} faces have vertex indices outside [0, {n - 1}], at faces "
-            f"{first_indices(bad)} (first: {f[bad[0]].tolist()})"
-        )
     bad = np.flatnonzero((f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0]))
     if bad.size:
         raise MeshError(
             f"{name}: {bad.size} faces repeat a vertex index, at faces {first_indices(bad)} "
             f"(first: {f[bad[0]].tolist()}); clean_mesh(..., drop_degenerate=True) drops them"
         )
+    _check_scale(mesh)
     bad = np.flatnonzero(_zero_area(v, f, mesh.face_areas))
     if bad.size:
         raise MeshError(
@@ -605,6 +716,14 @@ def _validate(mesh: Mesh) -> None:
         raise MeshError(
             f"{name}: {bad.size} vertices are used by no face, at vertices "
             f"{first_indices(bad)}; pass repair=True to load_mesh or call clean_mesh to drop them"
+        )
+    bad, original = _duplicate_faces(f)
+    if bad.size:
+        raise MeshError(
+            f"{name}: {bad.size} faces repeat the corners of an earlier face (in either "
+            f"orientation), at faces {first_indices(bad)} (face {bad[0]} repeats face "
+            f"{original[0]}: {f[bad[0]].tolist()}); a surface has each triangle once: "
+            "load_mesh(..., repair=True) or clean_mesh drops the copies"
         )
     counts = mesh.edge_face_counts
     bad = np.flatnonzero(counts > 2)
@@ -637,6 +756,55 @@ def _validate(mesh: Mesh) -> None:
             MeshWarning,
             stacklevel=4,
         )
+    if mesh.is_orientable and not mesh.is_consistently_oriented:
+        flips = mesh._faces_to_flip
+        warnings.warn(
+            f"{name}: the faces are inconsistently oriented although the surface is orientable: "
+            f"{mesh.misoriented_edges.shape[0]} edges are traversed the same way by both their "
+            f"faces, and {flips.size} faces (at faces {first_indices(flips)}) are wound against "
+            "the rest of their component; the operators do not mind, but face normals and "
+            "back-face culling do: load_mesh(..., repair=True) or clean_mesh flips them",
+            MeshWarning,
+            stacklevel=4,
+        )
+
+
+def _check_scale(mesh: Mesh) -> None:
+    """Refuse coordinates whose face areas leave the range of normal double-precision numbers.
+
+    Areas scale as the square of the coordinates: beyond about 1e154 the squared edge lengths
+    overflow to inf, and below about 1e-148 they fall under ``tiny / ZERO_AREA_RELATIVE``, where
+    a zero-area face can no longer be told from a small one. Between, every size is accepted:
+    the spectrum scales as s**-2 and the solver rescales internally.
+    """
+    p = mesh.vertices[mesh.faces]
+    with np.errstate(over="ignore", invalid="ignore"):
+        longest = np.sum((p - np.roll(p, -1, axis=1)) ** 2, axis=2).max(axis=1)
+    extent = float(np.abs(mesh.vertices).max())
+    bad = np.flatnonzero(~np.isfinite(mesh.face_areas) | ~np.isfinite(longest))
+    if bad.size:
+        raise MeshError(
+            f"{mesh.name}: coordinates up to {extent:.3g} make {bad.size} face areas overflow "
+            f"double precision (at faces {first_indices(bad)}); rescale the vertices (for "
+            "example to unit size) first"
+        )
+    floor = np.finfo(np.float64).tiny / ZERO_AREA_RELATIVE
+    bad = np.flatnonzero(longest < floor)
+    if bad.size:
+        raise MeshError(
+            f"{mesh.name}: {bad.size} faces have all edges shorter than {np.sqrt(floor):.3g} "
+            f"(at faces {first_indices(bad)}), where face areas underflow double precision; "
+            "rescale the vertices (for example to unit size) first"
+        )
+
+
+def _duplicate_faces(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Faces whose vertex set equals that of a lower-indexed face, and that face."""
+    import trimesh
+
+    first, inverse = trimesh.grouping.unique_rows(np.sort(faces, axis=1))
+    copies = np.flatnonzero(first[inverse] != np.arange(faces.shape[0]))
+    return copies, first[inverse[copies]]
 
 
 def _zero_area(vertices: np.ndarray, faces: np.ndarray, area: np.ndarray) -> np.ndarray:
@@ -715,13 +883,15 @@ class CleanReport:
     dropped_unreferenced: int
     dropped_degenerate_faces: int
     dropped_duplicate_faces: int
+    flipped_faces: int = 0
 
     def __str__(self) -> str:
         return (
             f"merged {self.merged_vertices} duplicate vertices, dropped "
             f"{self.dropped_unreferenced} unreferenced vertices, "
             f"{self.dropped_degenerate_faces} degenerate faces and "
-            f"{self.dropped_duplicate_faces} duplicate faces"
+            f"{self.dropped_duplicate_faces} duplicate faces, flipped {self.flipped_faces} faces "
+            "to a consistent orientation"
         )
 
 
@@ -733,18 +903,22 @@ def clean_mesh(
     drop_unreferenced: bool = True,
     drop_degenerate: bool = True,
     drop_duplicate_faces: bool = True,
+    orient: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, CleanReport]:
     """Repair the defects that have one right answer, and say what was done.
 
     Merges vertices at exactly the same position, then drops faces that repeat a vertex or have
-    zero area, faces that repeat another face's vertex set, and vertices no face uses. Nothing
-    else is touched: non-manifold edges and vertices have no canonical repair and stay errors.
+    zero area, faces that repeat another face's vertex set, and vertices no face uses; last,
+    flips the faces wound against the rest of their component where the surface is orientable
+    (see `Mesh.is_orientable`; the larger area keeps its winding). Nothing else is touched:
+    non-manifold edges and vertices have no canonical repair and stay errors (the orientation
+    is then left as it is), and a non-orientable component keeps its faces.
 
     Parameters
     ----------
     vertices : array_like, shape (n_vertices, 3)
     faces : array_like, shape (n_faces, 3)
-    merge_duplicates, drop_unreferenced, drop_degenerate, drop_duplicate_faces : bool
+    merge_duplicates, drop_unreferenced, drop_degenerate, drop_duplicate_faces, orient : bool
         Which repairs to apply.
 
     Returns
@@ -766,15 +940,14 @@ def clean_mesh(
         "drop_unreferenced": drop_unreferenced,
         "drop_degenerate": drop_degenerate,
         "drop_duplicate_faces": drop_duplicate_faces,
+        "orient": orient,
     }
     for option, value in options.items():
         if not isinstance(value, (bool, np.bool_)):
             raise TypeError(f"clean_mesh: {option} must be True or False, got {value!r}")
-    v, f = _as_arrays(vertices, faces, "clean_mesh")
+    v, f = _as_arrays(vertices, faces, "clean_mesh", hint="; no repair exists")
     if not np.isfinite(v).all():
         raise MeshError("clean_mesh: vertices have NaN or infinite coordinates; no repair exists")
-    if ((f < 0) | (f >= v.shape[0])).any():
-        raise MeshError("clean_mesh: face indices out of range; no repair exists")
     merged = 0
     if merge_duplicates:
         unique, first, inverse, _ = _group_rows(v)
@@ -795,18 +968,33 @@ def clean_mesh(
         f = f[~bad]
     n_duplicate_faces = 0
     if drop_duplicate_faces and f.shape[0]:
-        first = _group_rows(np.sort(f, axis=1))[1]
-        n_duplicate_faces = f.shape[0] - first.size
-        f = f[np.sort(first)]
+        copies = _duplicate_faces(f)[0]
+        n_duplicate_faces = int(copies.size)
+        f = np.delete(f, copies, axis=0)
     n_unreferenced = 0
     if drop_unreferenced:
-        used = np.zeros(v.shape[0], dtype=bool)
-        used[f.ravel()] = True
-        n_unreferenced = int((~used).sum())
-        new_index = np.cumsum(used) - 1
-        v = v[used]
-        f = new_index[f]
-    return v, f, CleanReport(merged, n_unreferenced, n_degenerate, n_duplicate_faces)
+        import trimesh
+
+        soup = trimesh.Trimesh(v, f, process=False, validate=False)
+        soup.remove_unreferenced_vertices()  # keeps the survivors in their order
+        n_unreferenced = v.shape[0] - len(soup.vertices)
+        v = np.array(soup.vertices, dtype=np.float64)
+        f = np.array(soup.faces, dtype=np.int64)
+    n_flipped = 0
+    if orient and f.shape[0]:
+        # trimesh.repair.fix_winding would do this by a Python breadth-first walk from an
+        # arbitrary face (flipping the majority when that face is the odd one), and silently
+        # half-"fixes" a Moebius strip; the orientation cover of `Mesh` decides per component.
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", MeshWarning)
+                flips = Mesh(v, f, name="clean_mesh")._faces_to_flip
+        except MeshError:
+            flips = np.empty(0, dtype=np.int64)
+        n_flipped = int(flips.size)
+        f[flips] = f[flips, ::-1]
+    report = CleanReport(merged, n_unreferenced, n_degenerate, n_duplicate_faces, n_flipped)
+    return v, f, report
 
 
 #: Formats trimesh reads as points only: no faces to validate.

@@ -41,13 +41,17 @@ def decomposition(spectrum):
 @pytest.mark.parametrize(
     ("vertices", "faces", "match"),
     [
-        (None, None, r"vertices must have shape \(n_vertices, 3\), got \(\)"),
+        (
+            None,
+            None,
+            r"vertices are not numeric: expected real numbers of shape \(n_vertices, 3\), ",
+        ),
         ("abc", ONE_TRIANGLE[1], "vertices are not numeric"),
-        (ONE_TRIANGLE[0], "faces", r"faces must have shape \(n_faces, 3\)"),
+        (ONE_TRIANGLE[0], "faces", r"faces are not numeric: .* shape \(n_faces, 3\), got a str"),
         (ONE_TRIANGLE[0], ONE_TRIANGLE[1] + 0.5, "face indices must be integers"),
         (ONE_TRIANGLE[0], np.array([[0.0, 1.0, np.nan]]), "face indices must be integers"),
-        (ONE_TRIANGLE[0], sp.csr_matrix(ONE_TRIANGLE[1]), r"faces must have shape"),
-        (sp.csr_matrix(ONE_TRIANGLE[0]), ONE_TRIANGLE[1], "vertices are not numeric"),
+        (ONE_TRIANGLE[0], sp.csr_matrix(ONE_TRIANGLE[1]), r"faces is a scipy sparse matrix"),
+        (sp.csr_matrix(ONE_TRIANGLE[0]), ONE_TRIANGLE[1], "vertices is a scipy sparse matrix"),
         (ONE_TRIANGLE[0] + 1j, ONE_TRIANGLE[1], "real coordinates, got complex"),
         (ONE_TRIANGLE[0][:, :2], ONE_TRIANGLE[1], r"got \(3, 2\)"),
         (np.empty((0, 3)), np.empty((0, 3), dtype=int), "at least 3 vertices and 1 face"),
@@ -587,9 +591,11 @@ def test_clean_mesh_bad_input():
     vertices, faces = ONE_TRIANGLE
     with pytest.raises(TypeError, match="merge_duplicates must be True or False, got 'no'"):
         ng.clean_mesh(vertices, faces, merge_duplicates="no")
-    with pytest.raises(MeshError, match="clean_mesh: vertices must have shape"):
+    with pytest.raises(MeshError, match="clean_mesh: vertices are not numeric"):
         ng.clean_mesh(None, None)
-    with pytest.raises(MeshError, match="clean_mesh: face indices out of range; no repair"):
+    with pytest.raises(
+        MeshError, match=r"clean_mesh: 1 faces have vertex indices outside .*; no repair"
+    ):
         ng.clean_mesh(vertices, faces + 1)
     with pytest.raises(MeshError, match="clean_mesh: vertices have NaN or infinite"):
         ng.clean_mesh(np.where(vertices == 1, np.nan, vertices), faces)

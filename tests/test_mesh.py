@@ -48,7 +48,7 @@ def test_arrays_are_read_only_and_copied():
         (TETRA_V, TETRA_F[:, :2], r"faces must have shape \(n_faces, 3\)"),
         (TETRA_V, TETRA_F + 0.5, "face indices must be integers"),
         (TETRA_V[:2], TETRA_F[:0], "at least 3 vertices and 1 face"),
-        ([["a", "b", "c"]] * 4, TETRA_F, "vertices are not numeric"),
+        ([["a", "b", "c"]] * 4, TETRA_F, "vertices are not numeric: .* got an array of strings"),
     ],
 )
 def test_malformed_arrays(vertices, faces, match):
@@ -307,13 +307,16 @@ def test_bunny_scan_boundary(shared):
 
 
 def test_orientation_defects_are_reported_not_refused(shared):
+    with pytest.warns(MeshWarning, match="36 edges are traversed the same way.* 108 faces"):
+        horse = ng.load_mesh(shared("models", "defective", "horse5.off"))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        horse = ng.load_mesh(shared("models", "defective", "horse5.off"))
         moebius = ng.load_mesh(shared("models", "defective", "moebius.obj"))
-    assert horse.misoriented_edges.shape[0] == 36 and horse.is_closed
+    assert horse.misoriented_edges.shape[0] == 36 and horse.is_closed and horse.is_orientable
     assert moebius.misoriented_edges.shape[0] > 0 and len(moebius.boundary_loops) == 1
-    assert moebius.euler_characteristic == 0
+    assert moebius.euler_characteristic == 0 and not moebius.is_orientable
+    # One cross-cap and one boundary loop: chi = 2 - 1 - 1.
+    assert moebius.genus == 1
 
 
 def test_triangle_soup_is_reported(shared):
