@@ -18,7 +18,8 @@ from .errors import (
     RenderError,
     SolverError,
 )
-from .mesh import CleanReport, Mesh, VertexRings, clean_mesh, load_mesh
+from .mesh import CleanReport, Mesh, VertexRings, clean_mesh
+from .mesh_io import load_mesh
 from .nodal import (
     CourantReport,
     NodalDecomposition,

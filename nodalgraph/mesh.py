@@ -4,21 +4,15 @@
 arrays: the topology every later stage walks (edges, edge-face incidence, opposite corners,
 one-rings in cyclic order, boundary loops, components) and the geometry (areas, normals, edge
 lengths). It is validated once, on construction: a mesh that exists is usable by every
-operator. File formats are trimesh's job (OFF, OBJ, PLY, STL and more, gzip-compressed or not);
-this module only looks at the raw arrays trimesh returns with ``process=False`` so that no defect is
-hidden by a silent merge.
+operator. Reading files is `mesh_io`'s job
+(`load_mesh`).
 """
 
 from __future__ import annotations
 
-import gzip
-import io
-import os
-import re
 import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
-from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -995,134 +989,3 @@ def clean_mesh(
         f[flips] = f[flips, ::-1]
     report = CleanReport(merged, n_unreferenced, n_degenerate, n_duplicate_faces, n_flipped)
     return v, f, report
-
-
-#: Formats trimesh reads as points only: no faces to validate.
-_POINT_FORMATS = frozenset({"xyz"})
-
-#: An OBJ face corner whose vertex index is 0 (OBJ counts from 1, or from -1 backwards).
-_OBJ_ZERO_INDEX = re.compile(rb"^[ \t]*f[ \t](?:[^\n]*?[ \t])?[+]?0+(?=[/ \t\r\n]|$)", re.MULTILINE)
-
-
-def _check_obj_indices(data: bytes, name: str) -> None:
-    """Reject OBJ face index 0, which trimesh reads silently as the last vertex."""
-    match = _OBJ_ZERO_INDEX.search(data)
-    if match:
-        line = data.count(b"\n", 0, match.start()) + 1
-        raise MeshError(
-            f"{name}: line {line} has a face with vertex index 0; OBJ indices count from 1 "
-            "(or from -1 backwards, relative to the last vertex): fix the file's indices"
-        )
-
-
-def _stl_defect(data: bytes) -> str | None:
-    """Why `data` is neither a binary nor an ASCII STL, for the error message .
-
-    None when `data` is a well-formed binary STL (its size matches its header's triangle count).
-    """
-    if data[:84].lstrip().startswith(b"solid") and b"facet" in data:
-        return (
-            "not a readable ASCII STL mesh (expected 'solid', then 'facet normal', 'outer loop' "
-            "and three 'vertex x y z' lines a triangle)"
-        )
-    if len(data) < 84:
-        return f"not a readable STL mesh: {len(data)} bytes, shorter than the 84-byte binary header"
-    announced = int.from_bytes(data[80:84], "little")
-    if len(data) == 84 + 50 * announced:
-        return None
-    return (
-        f"not a readable binary STL mesh: its header announces {announced} triangles, i.e. "
-        f"{84 + 50 * announced} bytes, but the file has {len(data)}; the file is truncated or not "
-        "an STL"
-    )
-
-
-def load_mesh(path, *, repair: bool = False) -> Mesh:
-    """Read a triangle mesh file (OFF, OBJ, PLY, STL, ... through trimesh; ``.gz`` too).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The file. A ``.gz`` suffix is decompressed first; the format comes from the suffix before.
-    repair : bool, default False
-        Apply `clean_mesh` (merge coincident vertices, drop degenerate and duplicate faces and
-        unreferenced vertices) before validating, and warn with what it changed. Without it the
-        raw arrays are validated as stored.
-
-    Returns
-    -------
-    Mesh
-
-    Raises
-    ------
-    MeshError
-        The file is missing or a folder, its format is not a mesh format, it is unreadable (an OBJ
-        face index 0, a truncated binary STL, ...), holds no triangles, or the mesh fails
-        validation.
-    TypeError
-        `path` is not a path, or `repair` not a bool.
-
-    Notes
-    -----
-    Polygons with more than three corners (quads of OBJ, OFF and PLY files) are split into
-    triangle fans by trimesh, exactly for planar convex polygons; OBJ's negative (relative)
-    indices are resolved by trimesh.
-    """
-    import trimesh
-
-    try:
-        path = Path(os.fspath(path))
-    except TypeError:
-        raise TypeError(
-            f"load_mesh: path must be a str or os.PathLike naming a mesh file, got "
-            f"{type(path).__name__}"
-        ) from None
-    if not isinstance(repair, (bool, np.bool_)):
-        raise TypeError(f"load_mesh: repair must be True or False, got {repair!r}")
-    name = str(path)
-    if path.is_dir():
-        raise MeshError(f"{name}: is a folder, not a mesh file; give the path of one file in it")
-    if not path.is_file():
-        raise MeshError(f"{name}: no such file")
-    suffixes = [s.lower() for s in path.suffixes]
-    compressed = bool(suffixes) and suffixes[-1] == ".gz"
-    format_suffixes = suffixes[:-1] if compressed else suffixes
-    file_type = format_suffixes[-1].lstrip(".") if format_suffixes else ""
-    if not file_type:
-        raise MeshError(f"{name}: cannot tell the format without a file suffix (.off, .obj, ...)")
-    formats = sorted(trimesh.exchange.load.mesh_formats() - _POINT_FORMATS)
-    if file_type not in formats:
-        raise MeshError(
-            f"{name}: {file_type.upper()} is not a triangle-mesh format trimesh reads; convert the "
-            f"file to one of {formats}"
-        )
-    try:
-        data = path.read_bytes()
-        if compressed:
-            data = gzip.decompress(data)
-    except (OSError, EOFError, gzip.BadGzipFile) as exc:
-        raise MeshError(f"{name}: cannot read the file ({exc})") from None
-    if not data.strip():
-        raise MeshError(f"{name}: the file is empty")
-    if file_type == "obj":
-        _check_obj_indices(data, name)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            loaded = trimesh.load(
-                io.BytesIO(data), file_type=file_type, process=False, force="mesh"
-            )
-    except Exception as exc:  # trimesh raises many types for malformed files
-        if file_type == "stl":
-            defect = _stl_defect(data) or f"not a readable STL mesh ({exc})"
-            raise MeshError(f"{name}: {defect}") from None
-        raise MeshError(f"{name}: not a readable {file_type.upper()} mesh ({exc})") from None
-    vertices = np.asarray(getattr(loaded, "vertices", np.empty((0, 3))))
-    faces = np.asarray(getattr(loaded, "faces", np.empty((0, 3))))
-    if vertices.size == 0 or faces.size == 0:
-        defect = _stl_defect(data) if file_type == "stl" else None
-        raise MeshError(f"{name}: {defect or 'the file holds no triangles'}")
-    if repair:
-        vertices, faces, report = clean_mesh(vertices, faces)
-        warnings.warn(f"{name}: repaired: {report}", MeshWarning, stacklevel=2)
-    return Mesh(vertices, faces, name=name)

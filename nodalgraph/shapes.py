@@ -12,6 +12,21 @@ import numpy as np
 from .errors import MeshError
 from .mesh import Mesh
 
+#: The most faces a built-in shape is built with: far above what the tests, the demo and the
+#: studies build (icosphere(7) has 327,680), so that a larger request, almost always a slip,
+#: fails at once with the limit instead of exhausting memory first.
+MAX_FACES = 10_000_000
+
+
+def _check_size(where: str, n_faces, request: str, largest: str) -> None:
+    """A MeshError, before any allocation, when a shape would have more than `MAX_FACES`."""
+    if isinstance(n_faces, str) or n_faces > MAX_FACES:
+        count = n_faces if isinstance(n_faces, str) else f"{n_faces:,}"
+        raise MeshError(
+            f"{where}: {request} would make {count} faces, above the limit of "
+            f"{MAX_FACES:,} (nodalgraph.shapes.MAX_FACES); {largest}"
+        )
+
 
 def _count(where: str, name: str, value, minimum: int) -> int:
     """`value` as an int >= `minimum`, or a MeshError naming the argument."""
@@ -49,12 +64,21 @@ def icosphere(subdivisions: int = 3, radius: float = 1.0) -> Mesh:
     Raises
     ------
     MeshError
-        `subdivisions` not an integer >= 0, `radius` not positive and finite.
+        `subdivisions` not an integer >= 0 (bools and floats are refused; NumPy integers are
+        accepted), `radius` not positive and finite, or more than `MAX_FACES` faces asked for
+        (subdivisions above 9).
     """
     import trimesh
 
     subdivisions = _count("icosphere", "subdivisions", subdivisions, 0)
     radius = _length("icosphere", "radius", radius)
+    largest = int(np.log(MAX_FACES / 20) / np.log(4))
+    _check_size(
+        "icosphere",
+        20 * 4**subdivisions if subdivisions <= 32 else f"20 * 4**{subdivisions}",
+        f"subdivisions={subdivisions}",
+        f"use subdivisions <= {largest}",
+    )
     sphere = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
     return Mesh(sphere.vertices, sphere.faces, name=f"icosphere({subdivisions})")
 
@@ -101,11 +125,13 @@ def rectangle(
     Raises
     ------
     MeshError
-        Side lengths not positive and finite, cell counts not integers >= 1, `jitter` or
-        `grading` out of range, an unknown `diagonals`, or a jitter that flipped triangles.
+        Side lengths not positive and finite, cell counts not integers >= 1 (or more than
+        `MAX_FACES` faces), `jitter` or `grading` out of range, an unknown `diagonals`, or a
+        jitter that flipped triangles.
     """
     a, b = _length("rectangle", "a", a), _length("rectangle", "b", b)
     nx, ny = _count("rectangle", "nx", nx, 1), _count("rectangle", "ny", ny, 1)
+    _check_size("rectangle", 2 * nx * ny, f"nx={nx}, ny={ny}", "use fewer cells (2 nx ny faces)")
     for name, value in (("jitter", jitter), ("grading", grading)):
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
             raise MeshError(f"rectangle: {name} must be a number, got {value!r}")

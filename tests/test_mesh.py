@@ -244,7 +244,7 @@ def test_load_errors(tmp_path, name, content, match):
 def test_load_off_with_out_of_range_index(tmp_path):
     path = tmp_path / "bad.off"
     path.write_text("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n")
-    with pytest.raises(MeshError, match=r"bad\.off: not a readable OFF mesh .*face index outside"):
+    with pytest.raises(MeshError, match=r"bad\.off: 1 faces have vertex indices outside \[0, 2\]"):
         ng.load_mesh(path)
 
 

@@ -218,7 +218,7 @@ def test_defective_models_orientation(shared, name, orientable, genus):
         (TETRA_V, TETRA_F.astype(str), r"faces are not numeric: .* got an array of strings"),
         (TETRA_V.astype(object), TETRA_F, r"vertices are not numeric: .* Python objects"),
         (TETRA_V, TETRA_F.astype(object), r"faces are not numeric: .* Python objects"),
-        (TETRA_V, [[0, 2, 1], [0, 1], [0, 3, 2], [1, 2, 3]], r"faces are not numeric: .* rectangular"),
+        (TETRA_V, [[0, 2, 1], [0, 1], [0, 3, 2]], r"faces are not numeric: .* rectangular"),
         (TETRA_V + 0j, TETRA_F, "vertices must be real coordinates, got complex"),
         (TETRA_V, TETRA_F + 0j, "faces must be real indices, got complex"),
         (TETRA_V > 0, TETRA_F, r"vertices are not numeric: .* booleans"),
@@ -228,8 +228,8 @@ def test_defective_models_orientation(shared, name, orientable, genus):
         (TETRA_V, TETRA_F.astype(np.uint64) + np.uint64(2**63), r"outside \[0, 3\]"),
         (TETRA_V, TETRA_F.astype(float) * 1e300, r"outside \[0, 3\]"),
         (TETRA_V, np.where(TETRA_F == 3, np.inf, TETRA_F), "face indices must be integers"),
-        (np.ma.masked_array(TETRA_V, mask=TETRA_V > 0.5), TETRA_F, "vertices is a masked array with 3 masked"),
-        (TETRA_V, np.ma.masked_array(TETRA_F, mask=TETRA_F == 3), "faces is a masked array with 3 masked"),
+        (np.ma.masked_array(TETRA_V, TETRA_V > 0.5), TETRA_F, "vertices is a masked array with 3"),
+        (TETRA_V, np.ma.masked_array(TETRA_F, TETRA_F == 3), "faces is a masked array with 3"),
     ],
 )  # fmt: skip
 def test_hostile_arrays_name_the_argument(vertices, faces, match):

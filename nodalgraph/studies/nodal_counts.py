@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MeshError, NodalGraphError
-from ..mesh import Mesh, load_mesh
+from ..mesh import Mesh
+from ..mesh_io import load_mesh
 from ..nodal import courant_report, nodal_set
 from ..perturb import simplify
 from ._data import cached_eigenpairs, data_root, save_figure

@@ -17,7 +17,8 @@ import numpy as np
 from ..baselines import kmeans_segmentation
 from ..composition import protrusion_composition
 from ..errors import MeshError, NodalError, NodalGraphError
-from ..mesh import Mesh, load_mesh
+from ..mesh import Mesh
+from ..mesh_io import load_mesh
 from ..nodal import nodal_domains
 from ..segmentation_metrics import rand_index, segmentation_errors
 from ._data import cached_eigenpairs, data_root, save_figure

@@ -19,7 +19,8 @@ import numpy as np
 
 from ..eigen import Spectrum
 from ..errors import MeshError, NodalError
-from ..mesh import Mesh, load_mesh
+from ..mesh import Mesh
+from ..mesh_io import load_mesh
 from ..nodal import nodal_domains
 from ..perturb import NOISE_FRACTION, add_noise, simplify, transfer_face_labels
 from ..render import render_segmentations
