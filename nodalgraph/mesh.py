@@ -96,10 +96,10 @@ class Mesh:
         return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), name=name or "trimesh")
 
     def to_trimesh(self):
-        """A `trimesh.Trimesh` of the same arrays (``process=False``)."""
+        """A `trimesh.Trimesh` of copies of the arrays (``process=False``), free to edit."""
         import trimesh
 
-        return trimesh.Trimesh(self.vertices, self.faces, process=False)
+        return trimesh.Trimesh(np.array(self.vertices), np.array(self.faces), process=False)
 
     @property
     def n_vertices(self) -> int:
@@ -925,9 +925,8 @@ def clean_mesh(
     Raises
     ------
     MeshError
-        Arrays of the wrong shape or type, NaN or infinite coordinates, indices out of range.
-    TypeError
-        An option that is not a bool.
+        Arrays of the wrong shape or type, NaN or infinite coordinates, indices out of range, or
+        an option that is not a bool.
     """
     options = {
         "merge_duplicates": merge_duplicates,
@@ -938,7 +937,7 @@ def clean_mesh(
     }
     for option, value in options.items():
         if not isinstance(value, (bool, np.bool_)):
-            raise TypeError(f"clean_mesh: {option} must be True or False, got {value!r}")
+            raise MeshError(f"clean_mesh: {option} must be True or False, got {value!r}")
     v, f = _as_arrays(vertices, faces, "clean_mesh", hint="; no repair exists")
     if not np.isfinite(v).all():
         raise MeshError("clean_mesh: vertices have NaN or infinite coordinates; no repair exists")

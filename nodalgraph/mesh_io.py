@@ -77,9 +77,8 @@ def load_mesh(path, *, repair: bool = False) -> Mesh:
         is not a mesh format; the data is compressed or UTF-16 text under a plain suffix; the
         file disagrees with its own header (more or fewer vertex or face records than promised,
         data after them, a face with fewer than 3 indices or with another number of indices
-        than its count); it holds no triangles; or the mesh fails validation.
-    TypeError
-        `path` is not a path, or `repair` not a bool.
+        than its count); it holds no triangles; the mesh fails validation; or `path` is not a
+        path, or `repair` not a bool.
 
     Warns
     -----
@@ -90,12 +89,12 @@ def load_mesh(path, *, repair: bool = False) -> Mesh:
     try:
         path = Path(os.fspath(path))
     except TypeError:
-        raise TypeError(
+        raise MeshError(
             f"load_mesh: path must be a str or os.PathLike naming a mesh file, got "
             f"{type(path).__name__}"
         ) from None
     if not isinstance(repair, (bool, np.bool_)):
-        raise TypeError(f"load_mesh: repair must be True or False, got {repair!r}")
+        raise MeshError(f"load_mesh: repair must be True or False, got {repair!r}")
     name = str(path)
     _check_regular_file(path, name)
     file_type, compressed = _file_type(path, name)
@@ -361,9 +360,20 @@ def _read_ply(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray]:
                 f"{name}: the header declares {total} records ({counts}), but the file holds "
                 f"{lines} data lines"
             )
+    elif header_end >= 0 and declared:
+        # A binary body needs at least its fixed-size fields: check before plyfile allocates
+        # arrays of the declared sizes (a header promising 1e12 vertices would exhaust memory).
+        needed = _ply_minimum_bytes(data[:header_end])
+        if needed is not None and len(body) < needed:
+            raise MeshError(
+                f"{name}: the header declares {counts}, at least {needed:,} bytes of data, but "
+                f"the file holds {len(body):,}"
+            )
     try:
-        ply = plyfile.PlyData.read(io.BytesIO(data), mmap=False)
-    except (plyfile.PlyParseError, ValueError, TypeError, IndexError, EOFError) as exc:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # numpy's "no data" for empty lists
+            ply = plyfile.PlyData.read(io.BytesIO(data), mmap=False)
+    except (plyfile.PlyParseError, ValueError, TypeError, IndexError, EOFError, MemoryError) as exc:
         if header_end >= 0 and declared:
             raise MeshError(
                 f"{name}: the header declares {counts}, but the data does not hold them "
@@ -395,7 +405,8 @@ def _read_ply(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray]:
     if short.size:
         raise MeshError(
             f"{name}: {short.size} faces have fewer than 3 vertex indices, at faces "
-            f"{first_indices(short)} (first: {list(rows[short[0]])})"
+            f"{first_indices(short)} (first: {[int(i) for i in rows[short[0]]]}); the header "
+            f"declares {counts}: a face record or a count is wrong"
         )
     if np.dtype(face.ply_property(key).val_dtype).kind not in "iu":
         raise MeshError(f"{name}: PLY face indices must be integers, got {rows[0].dtype}")
@@ -404,6 +415,33 @@ def _read_ply(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray]:
         which = np.flatnonzero(lengths == size)
         _add_group(groups, int(size), which, np.stack(rows[which]).astype(np.int64))
     return vertices, _triangulate(vertices, len(rows), groups, name)
+
+
+#: Sizes of the PLY scalar types, by both of their names.
+_PLY_SIZES = {
+    **dict.fromkeys(("char", "uchar", "int8", "uint8"), 1),
+    **dict.fromkeys(("short", "ushort", "int16", "uint16"), 2),
+    **dict.fromkeys(("int", "uint", "int32", "uint32", "float", "float32"), 4),
+    **dict.fromkeys(("double", "float64"), 8),
+}
+
+
+def _ply_minimum_bytes(header: bytes) -> int | None:
+    """The fewest bytes a binary PLY body with this header can have (lists taken as empty).
+
+    None when the header does not parse (plyfile then says why).
+    """
+    total, count = 0, 0
+    for line in header.decode("latin-1").splitlines():
+        words = line.split()
+        if len(words) == 3 and words[0] == "element" and words[2].isdigit():
+            total, count = total, int(words[2])
+        elif len(words) >= 3 and words[0] == "property":
+            size = _PLY_SIZES.get(words[2] if words[1] == "list" else words[1])
+            if size is None:
+                return None
+            total += count * size
+    return total
 
 
 def _check_ply_length(ply, body: bytes, name: str) -> None:
@@ -446,7 +484,7 @@ def _read_obj(text: str, name: str) -> tuple[np.ndarray, np.ndarray]:
             f"{name}: line {line} has a face with vertex index 0; OBJ indices count from 1 "
             "(or from -1 backwards, relative to the last vertex): fix the file's indices"
         )
-    data = _absolute_obj_indices(data)
+    data = _absolute_obj_indices(data, name)
     match = _OBJ_SHORT_FACE.search(data)
     if match:  # trimesh drops these silently
         line = data.count(b"\n", 0, match.start()) + 1
@@ -482,7 +520,7 @@ def _read_obj(text: str, name: str) -> tuple[np.ndarray, np.ndarray]:
     return vertices, faces
 
 
-def _absolute_obj_indices(data: bytes) -> bytes:
+def _absolute_obj_indices(data: bytes, name: str) -> bytes:
     """`data` with every relative (negative) OBJ index made absolute.
 
     OBJ's index -1 is the vertex (texture coordinate, normal) most recently defined *above the
@@ -505,7 +543,17 @@ def _absolute_obj_indices(data: bytes) -> bytes:
                 parts = token.split(b"/")
                 for i, kind in enumerate((b"v", b"vt", b"vn")[: len(parts)]):
                     if parts[i].startswith(b"-"):
-                        parts[i] = str(counts[kind] + 1 + int(parts[i])).encode()
+                        try:
+                            absolute = counts[kind] + 1 + int(parts[i])
+                        except ValueError:
+                            absolute = 0
+                        if absolute < 1:
+                            raise MeshError(
+                                f"{name}: line {number + 1}: the relative index "
+                                f"{parts[i].decode('latin-1')} reaches before the first "
+                                f"{kind.decode()} record ({counts[kind]} defined above the face)"
+                            )
+                        parts[i] = str(absolute).encode()
                 corners.append(b"/".join(parts))
             lines[number] = b"f " + b" ".join(corners)
     return b"\n".join(lines)

@@ -37,12 +37,23 @@ def _count(where: str, name: str, value, minimum: int) -> int:
     return int(value)
 
 
+#: Lengths a shape accepts: inside them every face area of the built shapes is a normal double
+#: (`Mesh` refuses coordinates whose squared edge lengths leave about [1e-296, 1e308]).
+LENGTH_RANGE = (1e-140, 1e150)
+
+
 def _length(where: str, name: str, value) -> float:
-    """`value` as a positive finite float, or a MeshError naming the argument."""
+    """`value` as a positive finite float in `LENGTH_RANGE`, or a MeshError naming it."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
         raise MeshError(f"{where}: {name} must be a positive number, got {value!r}")
-    if not (np.isfinite(value) and value > 0):
+    if np.iscomplexobj(value) or not (np.isfinite(value) and value > 0):
         raise MeshError(f"{where}: {name} must be positive and finite, got {value!r}")
+    low, high = LENGTH_RANGE
+    if not low <= float(value) <= high:
+        raise MeshError(
+            f"{where}: {name} must lie in [{low:g}, {high:g}] (face areas stay normal doubles), "
+            f"got {value!r}; scale the mesh afterwards if you need another size"
+        )
     return float(value)
 
 
@@ -79,8 +90,11 @@ def icosphere(subdivisions: int = 3, radius: float = 1.0) -> Mesh:
         f"subdivisions={subdivisions}",
         f"use subdivisions <= {largest}",
     )
-    sphere = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
-    return Mesh(sphere.vertices, sphere.faces, name=f"icosphere({subdivisions})")
+    # The unit sphere, scaled here: trimesh merges vertices closer than 1e-8 while it builds, so
+    # a tiny radius passed to it would collapse the faces.
+    sphere = trimesh.creation.icosphere(subdivisions=subdivisions)
+    vertices = sphere.vertices if radius == 1.0 else sphere.vertices * radius
+    return Mesh(vertices, sphere.faces, name=f"icosphere({subdivisions})")
 
 
 def rectangle(
@@ -116,7 +130,7 @@ def rectangle(
         How each cell is split: alternating diagonals (a criss-cross-free, symmetric pattern) or
         all along the same diagonal.
     random_state : int or None
-        Seed of the jitter.
+        Seed of the jitter (an integer >= 0).
 
     Returns
     -------
@@ -139,6 +153,14 @@ def rectangle(
         raise MeshError(f"rectangle: jitter must lie in [0, 0.5), got {jitter}")
     if not 0.0 <= grading < 1.0:
         raise MeshError(f"rectangle: grading must lie in [0, 1), got {grading}")
+    if random_state is not None and (
+        isinstance(random_state, (bool, np.bool_))
+        or not isinstance(random_state, (int, np.integer))
+        or random_state < 0
+    ):
+        raise MeshError(
+            f"rectangle: random_state must be None or an integer >= 0, got {random_state!r}"
+        )
     if diagonals not in ("alternate", "right"):
         raise MeshError(f"rectangle: diagonals must be 'alternate' or 'right', got {diagonals!r}")
     s = np.linspace(0.0, 1.0, nx + 1)

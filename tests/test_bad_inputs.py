@@ -135,13 +135,13 @@ def test_load_a_folder(tmp_path):
 
 @pytest.mark.parametrize("path", [None, 3, ["a.off"]])
 def test_load_path_of_wrong_type(path):
-    with pytest.raises(TypeError, match="load_mesh: path must be a str or os.PathLike"):
+    with pytest.raises(MeshError, match="load_mesh: path must be a str or os.PathLike"):
         ng.load_mesh(path)
 
 
 def test_load_repair_not_bool(tmp_path):
     path = _write(tmp_path, "ok.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    with pytest.raises(TypeError, match="repair must be True or False, got 'no'"):
+    with pytest.raises(MeshError, match="repair must be True or False, got 'no'"):
         ng.load_mesh(path, repair="no")
 
 
@@ -589,7 +589,7 @@ def test_subdivide_and_dof_mesh_bad_input(sphere):
 
 def test_clean_mesh_bad_input():
     vertices, faces = ONE_TRIANGLE
-    with pytest.raises(TypeError, match="merge_duplicates must be True or False, got 'no'"):
+    with pytest.raises(MeshError, match="merge_duplicates must be True or False, got 'no'"):
         ng.clean_mesh(vertices, faces, merge_duplicates="no")
     with pytest.raises(MeshError, match="clean_mesh: vertices are not numeric"):
         ng.clean_mesh(None, None)

@@ -425,3 +425,35 @@ def test_every_shared_mesh_loads_as_before(shared):
                 assert got["vertices"] == want["vertices"] and got["faces"] != want["faces"]
             else:
                 assert got == want, (relative, mode)
+
+
+def test_obj_relative_indices_count_from_the_face_not_the_end(tmp_path):
+    # Vertex records after a face do not change what its -1 means.
+    mesh = load_strictly(write(tmp_path, "late.obj", VALID["negative.obj"]))
+    assert np.array_equal(mesh.faces, SQUARE_F)
+    bad = "f -1 -2 -3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+    with pytest.raises(
+        MeshError, match=r"line 1: the relative index -1 reaches before the first v"
+    ):
+        ng.load_mesh(write(tmp_path, "early.obj", bad))
+
+
+def test_to_trimesh_gives_an_editable_copy():
+    mesh = ng.Mesh(SQUARE_V, SQUARE_F)
+    tm = mesh.to_trimesh()
+    tm.vertices[0] = [5.0, 5.0, 5.0]
+    assert np.array_equal(mesh.vertices, SQUARE_V)
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: ng.load_mesh(None), "load_mesh: path must be a str or os.PathLike"),
+        (lambda: ng.load_mesh(b"x.off"), "load_mesh: path must be a str or os.PathLike"),
+        (lambda: ng.load_mesh("x.off", repair=1), "repair must be True or False, got 1"),
+        (lambda: ng.clean_mesh(SQUARE_V, SQUARE_F, orient="yes"), "orient must be True or False"),
+    ],
+)
+def test_bad_arguments_are_mesh_errors(call, match):
+    with pytest.raises(MeshError, match=match):
+        call()

@@ -39,3 +39,24 @@ def test_bools_floats_and_others_are_refused(value):
         ng.icosphere(value)
     with pytest.raises(ng.MeshError, match="nx must be an integer >= 1"):
         ng.rectangle(nx=value)
+
+
+@pytest.mark.parametrize("radius", [1e-300, 1e-141, 1e151, 1e300])
+def test_lengths_outside_the_representable_range_are_named(radius):
+    with pytest.raises(ng.MeshError, match=r"icosphere: radius must lie in \[1e-140, 1e\+150\]"):
+        ng.icosphere(1, radius=radius)
+    with pytest.raises(ng.MeshError, match=r"rectangle: b must lie in"):
+        ng.rectangle(b=radius, nx=2, ny=2)
+
+
+@pytest.mark.parametrize("radius", [1e-140, 1e150])
+def test_the_ends_of_the_length_range_build_valid_meshes(radius):
+    sphere = ng.icosphere(1, radius=radius)
+    unit = ng.icosphere(1)
+    assert np.allclose(sphere.face_areas / radius**2, unit.face_areas, rtol=1e-14)
+
+
+@pytest.mark.parametrize("seed", ["x", 1.5, True, -1])
+def test_rectangle_seed_must_be_an_integer(seed):
+    with pytest.raises(ng.MeshError, match="random_state must be None or an integer >= 0"):
+        ng.rectangle(jitter=0.1, random_state=seed)
