@@ -584,6 +584,9 @@ def _warn_folded_obj_polygons(vertices: np.ndarray, data: bytes, name: str) -> N
 def _read_with_trimesh(data: bytes, name: str, file_type: str):
     import trimesh
 
+    if file_type == "stl" and data[:84].lstrip().startswith(b"solid") and _stl_defect(data):
+        _check_ascii_stl(data, name)
+
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -605,6 +608,42 @@ def _read_with_trimesh(data: bytes, name: str, file_type: str):
         if defect:
             raise MeshError(f"{name}: {defect}")
     return vertices, faces
+
+
+#: The keywords of an ASCII STL, one letter each: its grammar is then one regular expression.
+_STL_KEYWORDS = re.compile(
+    rb"^[ \t]*(endsolid|solid|endfacet|facet|outer|vertex|endloop)\b", re.MULTILINE
+)
+_STL_LETTERS = {b"solid": "S", b"facet": "f", b"outer": "o", b"vertex": "v", b"endloop": "l"}
+_STL_LETTERS.update({b"endfacet": "e", b"endsolid": "E"})
+_STL_PREFIX = re.compile(r"(?:S(?:fovvvle)*E)*S?(?:fovvvle)*")
+
+
+def _check_ascii_stl(data: bytes, name: str) -> None:
+    """A MeshError unless every facet of an ASCII STL has its loop of exactly three vertices.
+
+    trimesh reads what it can of a malformed ASCII STL (a facet with a vertex line missing or
+    doubled shifts every later corner); this checks the keyword sequence against the grammar
+    ``(solid (facet outer vertex vertex vertex endloop endfacet)* endsolid)+`` first.
+    """
+    matches = list(_STL_KEYWORDS.finditer(data))
+    letters = "".join(_STL_LETTERS[m.group(1)] for m in matches)
+    if re.fullmatch(r"(?:S(?:fovvvle)*E)+", letters):
+        return
+    broken = _STL_PREFIX.match(letters).end()
+    facets = letters[:broken].count("f")
+    if broken < len(matches):
+        line = data.count(b"\n", 0, matches[broken].start()) + 1
+        defect = (
+            f"the {matches[broken].group(1).decode()!r} at line {line} starts a record that is "
+            "not 'facet normal', 'outer loop', three 'vertex x y z', 'endloop', 'endfacet' (a "
+            "line missing or doubled)"
+        )
+    else:
+        defect = "the file ends inside a facet or without 'endsolid' (it is cut)"
+    raise MeshError(
+        f"{name}: not a readable ASCII STL: after {facets} complete facets, {defect}"
+    )
 
 
 def _stl_defect(data: bytes) -> str | None:

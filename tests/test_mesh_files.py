@@ -457,3 +457,28 @@ def test_to_trimesh_gives_an_editable_copy():
 def test_bad_arguments_are_mesh_errors(call, match):
     with pytest.raises(MeshError, match=match):
         call()
+
+
+def _ascii_stl():
+    import trimesh
+
+    return trimesh.Trimesh(SQUARE_V, SQUARE_F, process=False).export(file_type="stl_ascii")
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (
+            lambda lines: lines[:4] + [lines[3]] + lines[4:],
+            r"after 0 complete facets, the 'facet' at line 2",
+        ),
+        (lambda lines: lines[:3] + lines[4:], r"after 0 complete facets, the 'facet' at line 2"),
+        (lambda lines: lines[:9] + lines[10:], r"after 1 complete facets, the 'facet' at line 9"),
+        (lambda lines: lines[:-3], r"after 2 complete facets, the file ends inside a facet"),
+    ],
+)
+def test_ascii_stl_with_a_line_missing_or_doubled(tmp_path, edit, match):
+    lines = _ascii_stl().split("\n")
+    path = write(tmp_path, "bad.stl", "\n".join(edit(lines)))
+    with pytest.raises(MeshError, match=r"bad\.stl: not a readable ASCII STL: " + match):
+        ng.load_mesh(path)

@@ -132,6 +132,16 @@ SMALL = {
     "binary.ply": ply_binary(TETRA_V, TETRA_F),
     "big.ply": ply_binary(TETRA_V, TETRA_F, ">"),
     "stl": stl_binary(TETRA_V, TETRA_F),
+    "ascii.stl": (
+        "solid tetra\n"
+        + "".join(
+            "facet normal 0 0 0\nouter loop\n"
+            + "".join(f"vertex {x!r} {y!r} {z!r}\n" for x, y, z in TETRA_V[face].tolist())
+            + "endloop\nendfacet\n"
+            for face in TETRA_F
+        )
+        + "endsolid tetra\n"
+    ).encode(),
 }
 
 
@@ -145,8 +155,10 @@ def test_truncation_at_every_byte(tmp_path, fmt):
         result = attempt(write(tmp_path, f"cut{end}.{suffix}", data[:end]), repair=True)
         if isinstance(result, ng.MeshError):
             continue
-        if data[end:].strip() == b"":
-            # Only trailing whitespace went: the same mesh.
+        if data[end:].strip() == b"" or (
+            fmt == "ascii.stl" and end >= data.rindex(b"endsolid") + len(b"endsolid")
+        ):
+            # Only trailing whitespace (or the name after 'endsolid') went: the same mesh.
             assert np.array_equal(result.vertices, full.vertices), end
             assert np.array_equal(result.faces, full.faces), end
         else:
