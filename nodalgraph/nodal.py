@@ -1519,7 +1519,7 @@ def courant_report(spectrum: Spectrum, *, rtol: float = 1e-6) -> CourantReport:
     Raises
     ------
     NodalError
-        `spectrum` not a Spectrum, or a negative `rtol`.
+        `spectrum` not a Spectrum, or an `rtol` that is not a finite number >= 0.
 
     Notes
     -----
@@ -1534,8 +1534,8 @@ def courant_report(spectrum: Spectrum, *, rtol: float = 1e-6) -> CourantReport:
     real = (int, float, np.integer, np.floating)
     if isinstance(rtol, (bool, np.bool_)) or not isinstance(rtol, real):
         raise NodalError(f"courant_report: rtol must be a number >= 0, got {_describe(rtol)}")
-    if not float(rtol) >= 0:
-        raise NodalError(f"courant_report: rtol must be >= 0, got {rtol!r}")
+    if not 0 <= float(rtol) < np.inf:
+        raise NodalError(f"courant_report: rtol must be a finite number >= 0, got {rtol!r}")
     k = spectrum.k
     counts = np.array([nodal_domains(spectrum, i).n_domains for i in range(1, k + 1)])
     values = np.array(spectrum.eigenvalues, dtype=np.float64)

@@ -337,8 +337,9 @@ def _picked_domain(decomposition: NodalDecomposition, target, by: str, j: int) -
         return domain
     if not 0 <= target < decomposition.n_domains:
         raise NodalError(
-            f"compose_segmentation: pick {j}: eigenfunction {decomposition.index} has "
-            f"{decomposition.n_domains} domains (0..{decomposition.n_domains - 1}), got {target}"
+            f"compose_segmentation: pick {j}: domain {target} is outside "
+            f"0..{decomposition.n_domains - 1} (eigenfunction {decomposition.index} has "
+            f"{decomposition.n_domains} domains)"
         )
     return int(target)
 

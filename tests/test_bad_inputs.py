@@ -355,8 +355,9 @@ def test_domain_at_bad_face(decomposition, face, match):
     ("spectrum_of", "rtol", "match"),
     [
         ("operator", 1e-6, "spectrum must be a Spectrum"),
-        ("spectrum", -1.0, "rtol must be >= 0, got -1.0"),
-        ("spectrum", np.nan, "rtol must be >= 0, got nan"),
+        ("spectrum", -1.0, "rtol must be a finite number >= 0, got -1.0"),
+        ("spectrum", np.nan, "rtol must be a finite number >= 0, got nan"),
+        ("spectrum", np.inf, "rtol must be a finite number >= 0, got inf"),
         ("spectrum", "a", "rtol must be a number >= 0, got 'a'"),
     ],
 )
@@ -373,15 +374,15 @@ def test_courant_report_bad_input(spectrum, spectrum_of, rtol, match):
 @pytest.mark.parametrize(
     ("picks", "options", "match"),
     [
-        ([(2, 5)], {}, r"eigenfunction 2 has 2 domains \(0..1\), got 5"),
-        ([(2, -1)], {}, r"eigenfunction 2 has 2 domains \(0..1\), got -1"),
+        ([(2, 5)], {}, r"pick 0: domain 5 is outside 0..1 \(eigenfunction 2 has 2 domains\)"),
+        ([(2, -1)], {}, r"pick 0: domain -1 is outside 0..1"),
         ([(9, 0)], {}, "pick 0: index=9 is outside 1..6"),
         ([(0, 0)], {}, "pick 0: index=0 is outside 1..6"),
         ([(2.0, 0)], {}, "pick 0: the index must be an integer"),
         ([(2, 0.5)], {}, "pick 0: the domain must be an integer, got 0.5"),
         ([(2,)], {}, r"pick 0 must be a pair \(index, domain\), got \(2,\)"),
         ([2], {}, r"pick 0 must be a pair \(index, domain\), got 2"),
-        ([(2, 0), (3, 9)], {}, "pick 1: eigenfunction 3 has"),
+        ([(2, 0), (3, 9)], {}, r"pick 1: domain 9 is outside 0..\d \(eigenfunction 3"),
         (None, {}, "picks must be a sequence of pairs .* got None"),
         ("ab", {}, "picks must be a sequence of pairs .* got 'ab'"),
         ([(2, -1)], {"by": "face"}, "pick 0: face -1 is outside 0..79"),
