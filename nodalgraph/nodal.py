@@ -104,8 +104,12 @@ class _Patches:
     face_order: np.ndarray  # (F,) faces grouped by `face_patch`
     face_starts: np.ndarray  # (P + 1,)
     face_area_sums: np.ndarray  # (P,) total area of each group of faces
-    face_moments: np.ndarray  # (F, 3) area times centroid of each face
-    face_moment_sums: np.ndarray  # (P, 3) their sums by group of faces
+    face_moments: np.ndarray  # (3, F) area times centroid of each face, by coordinate
+    face_moment_sums: np.ndarray  # (3, P) their sums by group of faces
+    vertex_counts: np.ndarray  # (P,) vertices of each patch
+    intra_counts: np.ndarray  # (P,) edges inside each patch
+    pair_counts: np.ndarray  # (Q,) edges between each pair of patches
+    face_counts: np.ndarray  # (P,) faces in each group
     identity_faces: np.ndarray  # arange(F), read-only: the parent faces of an order-1 function
 
 
@@ -135,11 +139,13 @@ def _make_patches(mesh: Mesh) -> _Patches:
     by_pair = np.argsort(pair_of_edge, kind="stable")
     face_patch = patch[faces[:, 0]]
     face_counts = np.bincount(face_patch, minlength=n_patches)
-    moments = mesh.face_areas[:, None] * np.take(mesh.vertices, faces, axis=0).mean(axis=1)
+    centroids = np.take(mesh.vertices, faces, axis=0).mean(axis=1)
+    moments = np.ascontiguousarray((mesh.face_areas[:, None] * centroids).T)
     moment_sums = np.stack(
-        [np.bincount(face_patch, weights=moments[:, j], minlength=n_patches) for j in range(3)],
-        axis=1,
+        [np.bincount(face_patch, weights=moments[j], minlength=n_patches) for j in range(3)]
     )
+    pair_counts = np.bincount(pair_of_edge, minlength=keys.size)
+    intra_counts = np.bincount(pe0[intra], minlength=n_patches)
     identity = np.arange(faces.shape[0])
     identity.setflags(write=False)
     return _Patches(
@@ -161,6 +167,10 @@ def _make_patches(mesh: Mesh) -> _Patches:
         face_area_sums=np.bincount(face_patch, weights=mesh.face_areas, minlength=n_patches),
         face_moments=moments,
         face_moment_sums=moment_sums,
+        vertex_counts=counts,
+        intra_counts=intra_counts,
+        pair_counts=pair_counts,
+        face_counts=face_counts,
         identity_faces=identity,
     )
 
@@ -573,6 +583,7 @@ class _Sweep:
 
     uniform: np.ndarray  # (P,) patches of one strict sign
     patch_sign: np.ndarray  # (P,) that sign (meaningful where uniform)
+    patch_magnitude: np.ndarray  # (P,) the largest |f| in each patch
     crossed_patches: np.ndarray  # patches that are not uniform
     loose: np.ndarray  # vertices of the crossed patches
     joined_pairs: np.ndarray  # pairs of uniform patches of the same sign
@@ -580,22 +591,23 @@ class _Sweep:
     candidate_codes: np.ndarray  # 3 c_u + c_v of each candidate edge, c = sign + 1
 
 
-def _sweep(mesh: Mesh, patches: _Patches, signs: np.ndarray) -> _Sweep:
+def _sweep(mesh: Mesh, patches: _Patches, values: np.ndarray, signs: np.ndarray) -> _Sweep:
     """One pass over the vertices by patch: O(V) cheap operations, then only local work.
 
     Every strict sign change and every zero vertex lies in a crossed patch or on an edge
     between uniform patches of opposite signs, so the candidate edges contain all of them.
     """
     codes = (signs + 1).astype(np.uint8)
-    sorted_signs = signs[patches.order]
-    low = np.minimum.reduceat(sorted_signs, patches.starts[:-1])
-    high = np.maximum.reduceat(sorted_signs, patches.starts[:-1])
-    uniform = (low == high) & (low != 0)
+    by_patch = np.take(values, patches.order)
+    low = np.minimum.reduceat(by_patch, patches.starts[:-1])
+    high = np.maximum.reduceat(by_patch, patches.starts[:-1])
+    uniform = (low > 0) | (high < 0)
+    patch_sign = np.sign(low).astype(np.int8)
     crossed = np.flatnonzero(~uniform)
     loose = patches.order[_ranges(patches.starts[crossed], patches.starts[crossed + 1])]
     pa, pb = patches.pairs[:, 0], patches.pairs[:, 1]
     both_uniform = uniform[pa] & uniform[pb]
-    same_sign = low[pa] == low[pb]
+    same_sign = patch_sign[pa] == patch_sign[pb]
     mixed = np.flatnonzero(~(both_uniform & same_sign))
     candidates = np.concatenate(
         [
@@ -609,7 +621,8 @@ def _sweep(mesh: Mesh, patches: _Patches, signs: np.ndarray) -> _Sweep:
     candidate_codes = codes[ends[:, 0]] * np.uint8(3) + codes[ends[:, 1]]
     return _Sweep(
         uniform=uniform,
-        patch_sign=low,
+        patch_sign=patch_sign,
+        patch_magnitude=np.maximum(high, -low),
         crossed_patches=crossed,
         loose=loose,
         joined_pairs=np.flatnonzero(both_uniform & same_sign),
@@ -650,7 +663,7 @@ def _nodal_pieces(function: _Function) -> _Pieces:
     mesh, signs, unit = function.pl_mesh, function.signs, function.unit
     n_vertices = signs.shape[0]
     patches = _patches(mesh)
-    sweep = _sweep(mesh, patches, signs)
+    sweep = _sweep(mesh, patches, function.values, signs)
     codes = sweep.candidate_codes
     crossed = _faces_of(mesh, sweep.candidates[(codes == 2) | (codes == 6)])
     corners = np.take(mesh.faces, crossed, axis=0)
@@ -999,7 +1012,7 @@ def _vertex_domains(mesh: Mesh, pieces: _Pieces, signs: np.ndarray):
     domain_of_component = np.full(n_components, -1, dtype=np.int64)
     domain_of_component[used[np.argsort(lowest[used], kind="stable")]] = np.arange(n_domains)
     node_domain = domain_of_component[components]
-    labels = node_domain[patches.patch]
+    labels = np.take(node_domain, patches.patch)
     labels[loose] = node_domain[n_patches:]
     domain_signs = np.zeros(n_domains, dtype=np.int8)
     domain_signs[node_domain[valid]] = node_sign[valid]
@@ -1114,10 +1127,10 @@ def _decompose(function: _Function, pieces: _Pieces, nodal: NodalSet) -> NodalDe
         + np.take(nodal.points, split_points[:, 1], axis=0)
     ) / 3.0
     lone_moment = lone_area[:, None] * lone_centroid
-    crossed_moment = np.take(patches.face_moments, crossed, axis=0)
+    crossed_moment = np.take(patches.face_moments, crossed, axis=1).T
     moments = np.stack(
         [
-            _plain_sums(pieces, lab, patches.face_moment_sums[:, j], patches.face_moments[:, j])
+            _plain_sums(pieces, lab, patches.face_moment_sums[j], patches.face_moments[j])
             + by_domain(lab.lone_domain, lone_moment[:, j])
             + by_domain(lab.other_domain, crossed_moment[:, j] - lone_moment[:, j])
             for j in range(3)
@@ -1291,26 +1304,27 @@ def _pairs(a: np.ndarray, b: np.ndarray, n_domains: int):
 def _extreme_dofs(function: _Function, pieces: _Pieces, lab: _Labelled) -> np.ndarray:
     """The DOF of largest ``|f|`` in each domain, the lowest DOF index on ties.
 
-    A uniform patch lies in one domain: its largest magnitude is found by one reduction over the
-    patches, and only the patches holding a domain's maximum are searched for its lowest DOF.
+    A uniform patch lies in one domain: its largest magnitude comes from the sweep's reduction
+    over the patches, and only the patches holding a domain's maximum are searched for its
+    lowest DOF.
     """
     patches, sweep = pieces.patches, pieces.sweep
-    n = lab.n_domains
-    magnitude = np.abs(function.values)
-    patch_max = np.maximum.reduceat(magnitude[patches.order], patches.starts[:-1])
+    n, values = lab.n_domains, function.values
+    patch_max = sweep.patch_magnitude
     uniform = np.flatnonzero(sweep.uniform)
     loose = sweep.loose[lab.labels[sweep.loose] >= 0]
+    loose_magnitude = np.abs(values[loose])
     item_domain = np.concatenate([lab.patch_domain[uniform], lab.labels[loose]])
-    item_max = np.concatenate([patch_max[uniform], magnitude[loose]])
+    item_max = np.concatenate([patch_max[uniform], loose_magnitude])
     domain_max = np.full(n, -1.0)
     np.maximum.at(domain_max, item_domain, item_max)
-    best = np.full(n, magnitude.size, dtype=np.int64)
-    winners = loose[magnitude[loose] == domain_max[lab.labels[loose]]]
+    best = np.full(n, values.size, dtype=np.int64)
+    winners = loose[loose_magnitude == domain_max[lab.labels[loose]]]
     np.minimum.at(best, lab.labels[winners], winners)
     top = uniform[patch_max[uniform] == domain_max[lab.patch_domain[uniform]]]
     members = patches.order[_ranges(patches.starts[top], patches.starts[top + 1])]
     member_patch = patches.patch[members]
-    members = members[magnitude[members] == patch_max[member_patch]]
+    members = members[np.abs(values[members]) == patch_max[member_patch]]
     np.minimum.at(best, lab.patch_domain[patches.patch[members]], members)
     return best
 
@@ -1341,22 +1355,23 @@ def _euler_characteristics(mesh: Mesh, pieces: _Pieces, lab: _Labelled, zero_sid
 
     loose = sweep.loose
     loose_domain = labels[loose]
-    vertices = by_domain(lab.patch_domain[uniform], np.diff(patches.starts)[uniform])
+    vertices = by_domain(lab.patch_domain[uniform], patches.vertex_counts[uniform])
     vertices += by_domain(loose_domain[loose_domain >= 0])
-    whole_faces = _plain_sums(pieces, lab, np.diff(patches.face_starts), None)
+    whole_faces = _plain_sums(pieces, lab, patches.face_counts, None)
     joined = sweep.joined_pairs
     codes = sweep.candidate_codes
     ends = np.take(mesh.edges, sweep.candidates, axis=0)
+    first, second = ends[:, 0], ends[:, 1]
     same = (codes == 0) | (codes == 8)
     edges = (
-        by_domain(lab.patch_domain[uniform], np.diff(patches.intra_starts)[uniform])
+        by_domain(lab.patch_domain[uniform], patches.intra_counts[uniform])
         + by_domain(
-            lab.patch_domain[patches.pairs[joined, 0]], np.diff(patches.pair_starts)[joined]
+            lab.patch_domain[np.take(patches.pairs[:, 0], joined)], patches.pair_counts[joined]
         )
-        + by_domain(labels[ends[same, 0]])
+        + by_domain(labels[first[same]])
     )
     half = (codes // 3 == 1) != (codes % 3 == 1)
-    nonzero_end = np.where(codes[half] // 3 == 1, ends[half, 1], ends[half, 0])
+    nonzero_end = np.where(codes[half] // 3 == 1, second[half], first[half])
     half_domain = labels[nonzero_end]
     interior = mesh.edge_face_counts[sweep.candidates[half]] == 2
     half_edges = by_domain(half_domain)
