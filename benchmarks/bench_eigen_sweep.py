@@ -3,6 +3,10 @@
     /work/benchvenv/bin/python benchmarks/bench_eigen_sweep.py --out sweep.jsonl
     /work/benchvenv/bin/python benchmarks/bench_eigen_sweep.py --table sweep.jsonl
 
+    # one part per core, into one file (each line is appended whole):
+    bench="/work/benchvenv/bin/python benchmarks/bench_eigen_sweep.py --out sweep.jsonl"
+    taskset -c 0 $bench --shard 1/2 & taskset -c 1 $bench --shard 2/2
+
 The first command solves every mesh of ``--meshes`` (default: the 200 SHREC'07 watertight dev
 models) and the icospheres of ``--icospheres`` for each ``--k`` with each method, and appends one
 JSON line per mesh, k and method to ``--out`` as it goes: a run that is stopped keeps what it
@@ -162,11 +166,17 @@ def _records(path: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
+#: The size from which ``auto`` is the block method, for the table: `BLOCK_MIN_DOFS` unless
+#: ``--block-min-dofs`` asks the table about another threshold.
+_THRESHOLD: list[int] = []
+
+
 def _auto_method(n_vertices: int, k: int) -> str:
     """The iterative path ``solver="auto"`` takes for a closed fem_linear mesh (n_dofs = n)."""
     from nodalgraph.eigen import BLOCK_MIN_DOFS
 
-    return "block" if n_vertices >= BLOCK_MIN_DOFS else "arpack"
+    threshold = _THRESHOLD[0] if _THRESHOLD else BLOCK_MIN_DOFS
+    return "block" if n_vertices >= threshold else "arpack"
 
 
 def table(path: Path) -> str:
@@ -270,16 +280,26 @@ def _row(k, label, sources, by_key) -> str:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--meshes", default=str(_default_meshes()), help="folder of mesh files")
+    parser.add_argument(
+        "--meshes", default=str(_default_meshes()), help="folder of mesh files ('' for none)"
+    )
     parser.add_argument("--icospheres", default="2,3,4,5,6,7", help="subdivisions ('' for none)")
     parser.add_argument("--k", default="50,100", help="comma-separated numbers of eigenpairs")
     parser.add_argument("--methods", default="block,arpack,lapy", help="for the collection")
     parser.add_argument("--icosphere-methods", default="auto,block,arpack,lapy")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--every", type=int, default=1, help="every n-th mesh only (pilots)")
+    parser.add_argument(
+        "--shard", default="1/1", help="i/n: the i-th of n interleaved parts (one per core)"
+    )
     parser.add_argument("--out", type=Path, help="JSON lines file to append to")
     parser.add_argument("--table", type=Path, help="print the table of a sweep file and stop")
+    parser.add_argument(
+        "--block-min-dofs", type=int, help="with --table: the auto threshold to evaluate"
+    )
     args = parser.parse_args(argv)
+    if args.block_min_dofs is not None:
+        _THRESHOLD.append(args.block_min_dofs)
     if args.table:
         print(table(args.table))
         return
@@ -292,14 +312,22 @@ def main(argv=None) -> None:
         parser.error(f"unknown methods {unknown}; choose from {', '.join(METHODS)}")
     if args.repeats < 1 or args.every < 1:
         parser.error("--repeats and --every must be at least 1")
+    try:
+        shard, shards = (int(part) for part in args.shard.split("/"))
+    except ValueError:
+        parser.error(f"--shard must be i/n, got {args.shard!r}")
+    if not 1 <= shard <= shards:
+        parser.error(f"--shard must be i/n with 1 <= i <= n, got {args.shard!r}")
     ks = [int(k) for k in args.k.split(",")]
-    folder = Path(args.meshes)
-    if not folder.is_dir():
+    folder = Path(args.meshes) if args.meshes else None
+    if folder is not None and not folder.is_dir():
         parser.error(f"--meshes: {folder} is not a folder")
-    files = sorted(str(p) for p in folder.iterdir() if p.is_file())[:: args.every]
+    files = sorted(str(p) for p in folder.iterdir() if p.is_file()) if folder else []
+    files = files[:: args.every]
     # Every fourth file first, then the ones between: a stopped run holds an even sample.
     files = [name for offset in range(4) for name in files[offset::4]]
     sources = files + [f"ico{int(s)}" for s in args.icospheres.split(",") if s.strip()]
+    sources = sources[shard - 1 :: shards]
     done = {(r["source"], r["k"], r["method"]) for r in _records(args.out)}
     print(f"# {len(sources)} meshes, k={ks}, {methods}, {args.repeats} rounds -> {args.out}")
     for index, source in enumerate(sources):

@@ -153,7 +153,8 @@ def block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps)
         raise NotAccepted(
             f"block method did not converge in {size // p} block steps (basis of {size} "
             f"vectors, largest backward error {estimate:.1e} > {target:.0e}); raise maxiter, "
-            "loosen tol, or use solver='arpack'"
+            "loosen tol, pass a shift sigma nearer the wanted eigenvalues, or use "
+            "solver='arpack'"
         )
     vectors = basis[:size].T @ y
     del basis

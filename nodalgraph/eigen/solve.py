@@ -110,9 +110,15 @@ def eigensolve(
     n = int(free.size)
     if n == 0:
         raise SolverError("eigensolve: the operator has no free DOFs (every DOF is Dirichlet)")
-    k = _integer("k", k, 1, n, f"the problem has {n} free DOFs; ask for fewer or refine the mesh")
+    k = _integer(
+        "k",
+        k,
+        1,
+        n,
+        f"the problem has only {n} free DOFs: ask for fewer eigenpairs or refine the mesh",
+    )
     if block_size is not None:
-        block_size = _integer("block_size", block_size, 1, n, f"the problem has {n} free DOFs")
+        block_size = _integer("block_size", block_size, 1, n, f"the problem has only {n} free DOFs")
     if maxiter is not None:
         maxiter = _integer("maxiter", maxiter, 1, None, "")
     solver = _choice("solver", solver, SOLVERS)
@@ -325,9 +331,8 @@ def _integer(name: str, value, low: int, high: int | None, hint: str) -> int:
     value = int(value)
     if value < low or (high is not None and value > high):
         bounds = f"{low} <= {name} <= {high}" if high is not None else f"{name} >= {low}"
-        raise SolverError(
-            f"eigensolve: {name} must satisfy {bounds}, got {value}" + (f"; {hint}" if hint else "")
-        )
+        advice = f"; {hint}" if hint and high is not None and value > high else ""
+        raise SolverError(f"eigensolve: {name} must satisfy {bounds}, got {value}{advice}")
     return value
 
 
