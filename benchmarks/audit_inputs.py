@@ -2103,9 +2103,9 @@ def gen_eigensolve(rng, count):
     for expr in ("'nope'", "None", "1"):
         table.append(
             (
-                f"ng.eigensolve(O3, 3, solver='arpack', factorisation={expr})",
+                f"ng.eigensolve(O3, 3, solver='arpack', factorization={expr})",
                 "error",
-                ["factorisation"],
+                ["factorization"],
                 None,
                 None,
             )
