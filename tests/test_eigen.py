@@ -87,10 +87,20 @@ def test_sphere_multiplicities(spectra, solver):
     assert abs(values[0]) < 1e-10
 
 
-def test_block_path_is_the_default_above_the_dense_limit(sphere4, spectra):
-    spec = spectra["auto"]
-    assert sphere4.n_dofs > eigen.DENSE_LIMIT
-    assert spec.method.startswith("block shift-invert Lanczos")
+@pytest.fixture(scope="module")
+def sphere5():
+    operator = ng.laplacian(ng.icosphere(5), "fem_linear")
+    assert operator.n_dofs >= eigen.BLOCK_MIN_DOFS
+    return operator
+
+
+def test_auto_takes_arpack_below_the_block_threshold_and_the_block_method_above(
+    sphere4, sphere5, spectra
+):
+    assert eigen.DENSE_LIMIT < sphere4.n_dofs < eigen.BLOCK_MIN_DOFS
+    assert spectra["auto"].method == "shift-invert Lanczos (ARPACK + cholespy)"
+    spec = ng.eigensolve(sphere5, 6)
+    assert spec.method == "block shift-invert Lanczos (cholespy)"
     assert "fallback" not in spec.info
 
 
@@ -325,24 +335,22 @@ def test_arpack_non_convergence_names_what_to_change(sphere4):
         ng.eigensolve(sphere4, 25, solver="arpack", maxiter=1)
 
 
-def test_auto_falls_back_to_arpack_when_the_block_method_fails(sphere4, spectra):
-    # Blocks of 1,000 on 2,562 DOFs (a quarter of n at most: 640) leave no room for k + 2
+def test_auto_falls_back_to_arpack_when_the_block_method_fails(sphere4, sphere5):
+    # Blocks of 4,000 on 10,242 DOFs (a quarter of n at most: 2,560) leave no room for k + 2
     # blocks in the n/2 basis vectors the block method may use: it refuses, and "auto" says why
     # and answers with ARPACK.
-    spec = ng.eigensolve(sphere4, 25, block_size=1000)
+    spec = ng.eigensolve(sphere5, 6, block_size=4000)
     assert spec.method.startswith("shift-invert Lanczos (ARPACK")
     assert "needs a basis of more than" in spec.info["fallback"]
-    reference = spectra["arpack"]
-    mu = _p1_mass_lower_bound(sphere4)
-    radius = _eigenvalue_radius(spec, mu) + _eigenvalue_radius(reference, mu)
-    np.testing.assert_array_less(np.abs(spec.eigenvalues - reference.eigenvalues[:25]), radius)
+    reference = ng.eigensolve(sphere5, 6, solver="arpack")
+    np.testing.assert_array_equal(spec.eigenvalues, reference.eigenvalues)
     with pytest.raises(SolverError, match="needs a basis of more than"):
         ng.eigensolve(sphere4, 25, solver="block", block_size=1000)
 
 
 def test_superlu_when_cholespy_is_missing(sphere4, spectra, monkeypatch):
     monkeypatch.setitem(sys.modules, "cholespy", None)  # makes `import cholespy` fail
-    spec = ng.eigensolve(sphere4, 25)
+    spec = ng.eigensolve(sphere4, 25, solver="block")
     assert spec.method == "block shift-invert Lanczos (superlu)"
     reference = spectra["block"]
     mu = _p1_mass_lower_bound(sphere4)

@@ -28,8 +28,11 @@ SOLVERS = ("auto", "block", "arpack", "cholespy", "superlu", "dense")
 BACKWARD_ERROR = 1e-12
 
 #: Fewest free DOFs for which ``solver="auto"`` takes the block method; below, ARPACK with the
-#: same factorization. Set from the measurements in benchmarks/README.md.
-BLOCK_MIN_DOFS = 0
+#: same factorization. On the 200 SHREC'07 dev meshes (benchmarks/README.md, k = 50 and 100) the
+#: block method is clearly faster from 5,000 vertices on, and not below: there a convergence
+#: check of the block method (a dense eigensolve of its projected matrix, whose cost does not
+#: fall with n) weighs as much as a block step, and ARPACK is as fast or faster.
+BLOCK_MIN_DOFS = 5000
 
 
 def eigensolve(
