@@ -254,6 +254,11 @@ def test_audit_tol_cases(small, tol, match):
         ng.eigensolve(small[0], 5, tol=tol)
 
 
+def test_audit_maxiter_beyond_arpacks_integers_is_refused(small):
+    with pytest.raises(ng.SolverError, match=r"maxiter must satisfy 1 <= maxiter <= 2147483647"):
+        ng.eigensolve(small[0], 6, solver="arpack", maxiter=10**12)
+
+
 def test_non_finite_operator_is_refused(small):
     import dataclasses
 

@@ -123,7 +123,8 @@ def eigensolve(
     if block_size is not None:
         block_size = _integer("block_size", block_size, 1, n, f"the problem has only {n} free DOFs")
     if maxiter is not None:
-        maxiter = _integer("maxiter", maxiter, 1, None, "")
+        # ARPACK counts in 32-bit Fortran integers.
+        maxiter = _integer("maxiter", maxiter, 1, 2**31 - 1, "")
     solver = _choice("solver", solver, SOLVERS)
     factorization = _choice("factorization", factorization, FACTORIZATIONS)
     if solver in ("cholespy", "superlu"):
