@@ -424,3 +424,28 @@ def test_small_k_gets_enough_block_steps():
     spec = ng.eigensolve(ng.laplacian(mesh, "fem_linear"), 3, solver="block")
     assert spec.method.startswith("block") and "fallback" not in spec.info
     assert spec.residuals.max() <= 10 * eigen.BACKWARD_ERROR
+
+
+def test_spectrum_is_read_only(spectra):
+    import dataclasses
+
+    spec = spectra["block"]
+    for name in ("eigenvalues", "eigenvectors", "residuals"):
+        array = getattr(spec, name)
+        with pytest.raises(ValueError, match="read-only"):
+            array[...] = 0.0
+    with pytest.raises(TypeError):
+        spec.info["n_solves"] = 0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        spec.eigenvalues = np.zeros(spec.k)
+
+
+def test_spectrum_built_from_writable_arrays_leaves_them_writable(spectra):
+    # A Spectrum made by hand (a cache, a reordering) holds read-only views; the caller's own
+    # arrays keep their flags.
+    spec = spectra["block"]
+    values = spec.eigenvalues.copy()
+    rebuilt = ng.Spectrum(spec.operator, values, spec.eigenvectors, spec.residuals, spec.method)
+    assert values.flags.writeable and not rebuilt.eigenvalues.flags.writeable
+    np.testing.assert_array_equal(rebuilt.eigenvalues, spec.eigenvalues)
+    assert dict(rebuilt.info) == {} and rebuilt.sigma == 0.0
