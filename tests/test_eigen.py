@@ -337,8 +337,8 @@ def test_arpack_non_convergence_names_what_to_change(sphere4):
 
 def test_auto_falls_back_to_arpack_when_the_block_method_fails(sphere4, sphere5):
     # Blocks of 4,000 on 10,242 DOFs (a quarter of n at most: 2,560) leave no room for k + 2
-    # blocks in the n/2 basis vectors the block method may use: it refuses, and "auto" says why
-    # and answers with ARPACK.
+    # blocks in the n - block_size basis vectors the block method may use: it refuses, and
+    # "auto" says why and answers with ARPACK.
     spec = ng.eigensolve(sphere5, 6, block_size=4000)
     assert spec.method.startswith("shift-invert Lanczos (ARPACK")
     assert "needs a basis of more than" in spec.info["fallback"]
@@ -411,7 +411,8 @@ def test_default_shift_that_fails_to_factorize_is_replaced():
 
 
 def test_auto_solves_densely_only_where_a_krylov_basis_would_not_fit():
-    # icosphere(3), 642 DOFs: a Krylov basis for k = 20 fits in n/2, one for k = 60 does not.
+    # icosphere(3), 642 DOFs: a Krylov basis for k = 20 fits in half the space, one for k = 60
+    # does not.
     op = ng.laplacian(ng.icosphere(3), "fem_linear")
     assert not ng.eigensolve(op, k=20).method.startswith("dense")
     assert ng.eigensolve(op, k=60).method == "dense (LAPACK)"

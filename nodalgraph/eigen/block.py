@@ -93,14 +93,16 @@ def block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps)
     """
     n = a.shape[0]
     p = min(block_size, n // 4)
-    want = min(k + p, n // 2)
+    want = min(k + p, n - 2 * p)
     steps = max_steps if max_steps is not None else max(8 * (k + p) // p, MIN_BLOCK_STEPS)
-    capacity = min(n // 2, (steps + 1) * p)
+    # Up to all but a block of the space: past it, fresh directions B-orthogonal to the basis
+    # (for an invariant subspace, `orthonormalize_within`) would be too few to exist.
+    capacity = min(n - p, (steps + 1) * p)
     if want < k + 1 or want + 2 * p > capacity:
         raise NotAccepted(
             f"block method: k={k} with block_size={p} needs a basis of more than "
-            f"{capacity} vectors (at most n/2 = {n // 2}); ask for fewer eigenpairs, raise "
-            "maxiter, or use solver='arpack' or 'dense'"
+            f"{capacity} vectors (at most n - block_size = {n - p}); ask for fewer eigenpairs "
+            "(k), raise maxiter, or use solver='arpack' or 'dense'"
         )
     norms = one_norms(a, b)
     norm_a, norm_b = norms
@@ -153,8 +155,8 @@ def block_lanczos(a, b, shifted, solve, k, shift, target, block_size, max_steps)
         raise NotAccepted(
             f"block method did not converge in {size // p} block steps (basis of {size} "
             f"vectors, largest backward error {estimate:.1e} > {target:.0e}); raise maxiter, "
-            "loosen tol, pass a shift sigma nearer the wanted eigenvalues, or use "
-            "solver='arpack'"
+            "ask for fewer eigenpairs (k), loosen tol, pass a shift sigma nearer the wanted "
+            "eigenvalues, or use solver='arpack'"
         )
     vectors = basis[:size].T @ y
     del basis

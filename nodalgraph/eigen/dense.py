@@ -19,8 +19,8 @@ def dense_is_faster(n: int, k: int) -> bool:
     """Whether ``solver="auto"`` solves a problem of n free DOFs densely.
 
     Up to `DENSE_LIMIT` DOFs, and only where a Krylov basis for k eigenpairs (the block
-    method's is about ``5 (k + 8)`` vectors in blocks of `BLOCK_SIZE`) would not fit in the
-    n/2 vectors it may use.
+    method's is about ``5 (k + 8)`` vectors in blocks of `BLOCK_SIZE`) would fill more than
+    half the space.
     """
     return n <= DENSE_LIMIT and n < 10 * (k + BLOCK_SIZE)
 
