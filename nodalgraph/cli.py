@@ -224,15 +224,18 @@ class StagedFolder:
 
     def __enter__(self) -> StagedFolder:
         base = _existing_ancestor(self.out)
-        name = f".{self.out.name or 'out'}.partial-{secrets.token_hex(4)}"
+        self.path = base / f".{self.out.name or 'out'}.partial-{secrets.token_hex(4)}"
         try:
-            (base / name).mkdir()
+            self.path.mkdir()
+            return self
         except OSError as exc:
             raise UsageError(
                 f"{self.option} {self._given}: cannot write into {base} ({exc.strerror})"
             ) from None
-        self.path = base / name
-        return self
+        except BaseException:
+            # Ctrl-C between making the folder and entering the block: __exit__ will not run.
+            shutil.rmtree(self.path, ignore_errors=True)
+            raise
 
     def final(self, staged: str | os.PathLike) -> Path:
         """Where a file written at `staged` (inside `path`) ends up, in the output folder."""
