@@ -696,8 +696,8 @@ def _validate(mesh: Mesh) -> None:
             f"{name}: {bad.size} faces repeat a vertex index, at faces {first_indices(bad)} "
             f"(first: {f[bad[0]].tolist()}); clean_mesh(..., drop_degenerate=True) drops them"
         )
-    _check_scale(mesh)
-    bad = np.flatnonzero(_zero_area(v, f, mesh.face_areas))
+    longest = _check_scale(mesh)
+    bad = np.flatnonzero(mesh.face_areas <= ZERO_AREA_RELATIVE * longest)
     if bad.size:
         raise MeshError(
             f"{name}: {bad.size} faces have zero area (collinear or coincident corners), at "
@@ -763,13 +763,14 @@ def _validate(mesh: Mesh) -> None:
         )
 
 
-def _check_scale(mesh: Mesh) -> None:
+def _check_scale(mesh: Mesh) -> np.ndarray:
     """Refuse coordinates whose face areas leave the range of normal double-precision numbers.
 
     Areas scale as the square of the coordinates: beyond about 1e154 the squared edge lengths
     overflow to inf, and below about 1e-148 they fall under ``tiny / ZERO_AREA_RELATIVE``, where
     a zero-area face can no longer be told from a small one. Between, every size is accepted:
-    the spectrum scales as s**-2 and the solver rescales internally.
+    the spectrum scales as s**-2 and the solver rescales internally. Returns the longest squared
+    edge of every face, for the zero-area test.
     """
     p = mesh.vertices[mesh.faces]
     with np.errstate(over="ignore", invalid="ignore"):
@@ -790,6 +791,7 @@ def _check_scale(mesh: Mesh) -> None:
             f"(at faces {first_indices(bad)}), where face areas underflow double precision; "
             "rescale the vertices (for example to unit size) first"
         )
+    return longest
 
 
 def _duplicate_faces(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -832,24 +834,22 @@ def _non_manifold_vertices(mesh: Mesh) -> np.ndarray:
     m = 3 * n_faces
     graph = sp.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(m, m))
     _, labels = connected_components(graph, directed=False)
-    pairs = _group_rows(np.stack([corner_vertex, labels], axis=1))[0]
-    fans = np.bincount(pairs[:, 0], minlength=mesh.n_vertices)
+    import trimesh
+
+    first = trimesh.grouping.unique_rows(np.stack([corner_vertex, labels], axis=1))[0]
+    fans = np.bincount(corner_vertex[first], minlength=mesh.n_vertices)
     return np.flatnonzero(fans > 1)
 
 
 def _group_rows(rows: np.ndarray):
-    """Group equal rows of a 2-D array, like ``np.unique(rows, axis=0)`` but much faster.
+    """Group exactly equal rows of a float array, like ``np.unique(rows, axis=0)`` but faster.
 
     Returns the distinct rows in lexicographic order, the index of the first occurrence of each,
-    the group of every row and the size of every group. (``np.unique`` with ``axis=0`` sorts a
-    structured view, about 5x slower than a lexsort of the columns on a million rows.)
+    the group of every row and the size of every group. (trimesh's ``unique_rows`` quantises
+    floats to ``tol.merge`` digits, which would merge distinct vertices closer than 1e-8; and
+    ``np.unique`` with ``axis=0`` sorts a structured view, about 5x slower than this lexsort.)
     """
-    if rows.dtype.kind in "iu" and rows.shape[1] == 2 and rows.size:
-        # Two non-negative integer columns pack into one int64 key: one argsort, not a lexsort.
-        key = rows[:, 0].astype(np.int64) * (int(rows[:, 1].max()) + 1) + rows[:, 1]
-        order = np.argsort(key)
-    else:
-        order = np.lexsort(rows.T[::-1])
+    order = np.lexsort(rows.T[::-1])
     ordered = rows[order]
     starts_group = np.ones(rows.shape[0], dtype=bool)
     starts_group[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
