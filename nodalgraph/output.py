@@ -57,11 +57,22 @@ def output_path(path, suffixes: Sequence[str], where: str, *, argument: str = "p
             f"{type(path).__name__}"
         )
     text = os.fspath(path)
-    if not isinstance(text, str) or not text.strip():
+    if not isinstance(text, str) or not text.strip() or "\0" in text:
         raise RenderError(
-            f"{where}: {argument} must name a file ending in {suffixes[0]}, got {text!r}"
+            f"{where}: {argument} must name a file ending in {suffixes[0]} (not empty, no NUL "
+            f"character), got {text!r}"
         )
     path = Path(text)
+    try:
+        return _checked(path, text, suffixes, where, argument)
+    except OSError as exc:  # e.g. a name longer than the file system allows (ENAMETOOLONG)
+        raise RenderError(
+            f"{where}: cannot write {text!r} ({exc.strerror or exc}); choose another {argument}"
+        ) from None
+
+
+def _checked(path: Path, text: str, suffixes, where: str, argument: str) -> Path:
+    """The checks of `output_path` that ask the file system (which may raise OSError)."""
     if path.is_dir():
         raise RenderError(
             f"{where}: {argument} {text!r} is a folder; give a file name in it ending in "

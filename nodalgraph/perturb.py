@@ -21,6 +21,7 @@ import numpy as np
 
 from .errors import MeshError, NodalError
 from .mesh import Mesh
+from .segmentation_metrics import as_face_labels
 
 __all__ = ["NOISE_FRACTION", "add_noise", "simplify", "transfer_face_labels"]
 
@@ -97,12 +98,17 @@ def add_noise(mesh: Mesh, sigma_fraction: float = NOISE_FRACTION, random_state=0
     sigma = float(sigma_fraction) * mesh.bounding_radius
     vertices = mesh.vertices + rng.normal(0.0, sigma, size=mesh.vertices.shape)
     try:
-        return Mesh(vertices, mesh.faces, name=f"{mesh.name} + noise({sigma_fraction:g} R)")
+        noisy = Mesh(vertices, mesh.faces, name=f"{mesh.name} + noise({sigma_fraction:g} R)")
+        with np.errstate(over="ignore", invalid="ignore"):
+            finite = np.isfinite(noisy.face_areas).all()
+        if not finite:
+            raise MeshError("face areas overflow to infinity")
     except MeshError as exc:
         raise MeshError(
             f"{where}: noise of sigma_fraction={sigma_fraction:g} makes {mesh.name} invalid "
             f"({exc}); use a smaller sigma_fraction"
         ) from None
+    return noisy
 
 
 def simplify(mesh: Mesh, n_vertices: int = 1500, aggressiveness: float = 7.0) -> Mesh:
@@ -201,8 +207,9 @@ def transfer_face_labels(source: Mesh, labels, target: Mesh) -> np.ndarray:
     Parameters
     ----------
     source : Mesh
-    labels : array_like, shape (source.n_faces,)
-        Any values (segment labels), one per source face.
+    labels : array_like of int, shape (source.n_faces,)
+        Segment labels, one per source face, checked as the segmentation measures check them
+        (`nodalgraph.segmentation_metrics.as_face_labels`).
     target : Mesh
         A mesh of the same surface (e.g. a simplified or refined version).
 
@@ -214,7 +221,7 @@ def transfer_face_labels(source: Mesh, labels, target: Mesh) -> np.ndarray:
     Raises
     ------
     NodalError
-        `source` or `target` not a Mesh, or `labels` not one per source face.
+        `source` or `target` not a Mesh, or `labels` not one integer label per source face.
     """
     from scipy.spatial import cKDTree
     from trimesh.triangles import closest_point
@@ -225,7 +232,7 @@ def transfer_face_labels(source: Mesh, labels, target: Mesh) -> np.ndarray:
             raise NodalError(
                 f"{where}: {name} must be a nodalgraph.Mesh, got {type(mesh).__name__}"
             )
-    labels = np.asarray(labels)
+    labels = as_face_labels(labels, "labels")
     if labels.shape != (source.n_faces,):
         raise NodalError(
             f"{where}: labels must have shape ({source.n_faces},) (one per source face), got "

@@ -10,8 +10,9 @@ renders in a few seconds.
 The default view puts the shape upright whatever its file's convention (the shared models mix
 +y up and +z up, and the synthetic collection rotates every shape at random): the principal axis
 of the surface's largest spread is vertical, and the viewer looks at its broadest side (see
-`_principal_frame`). An explicit ``view=(elevation, azimuth)`` is matplotlib's ``view_init``,
-with +z up.
+`_principal_frame`). One rule, from the surface alone: figures, cups and tori come out upright
+in any file orientation, but a shape that is longer than it is tall (a horse) stands on its end;
+for those, an explicit ``view=(elevation, azimuth)`` is matplotlib's ``view_init``, with +z up.
 
 The figures are `matplotlib.figure.Figure` objects drawn on the Agg canvas directly, without
 pyplot: no backend is switched and no global figure registry is touched. Every file is written
@@ -174,10 +175,10 @@ def _is_integer(value) -> bool:
     return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
 
 
-def _layout(where, count, columns, view, size, titles):
-    """Check the grid options shared by the render functions."""
+def _layout(where, count, columns, view, size, titles, what: str = "indices"):
+    """Check the grid options shared by the render functions (`what`: the argument drawn)."""
     if count == 0:
-        raise RenderError(f"{where}: nothing to draw; give at least one function or index")
+        raise RenderError(f"{where}: {what} is empty: nothing to draw; give at least one")
     if not _is_integer(columns) or columns < 1:
         raise RenderError(f"{where}: columns must be an integer >= 1, got {columns!r}")
     if view is not None:
@@ -331,6 +332,11 @@ def render_functions(
     where = "render_functions"
     if not isinstance(mesh, Mesh):
         raise RenderError(f"{where}: mesh must be a nodalgraph.Mesh, got {type(mesh).__name__}")
+    if isinstance(functions, np.ma.MaskedArray) and np.ma.is_masked(functions):
+        raise RenderError(
+            f"{where}: functions is a masked array with masked entries; a picture needs a value at "
+            "every vertex: fill them (e.g. functions.filled(0))"
+        )
     try:
         functions = np.asarray(functions)
         if np.iscomplexobj(functions) or functions.dtype.kind not in "biuf":
@@ -349,7 +355,7 @@ def render_functions(
             f"one value a vertex, got shape {functions.shape}"
         )
     count = functions.shape[1]
-    _layout(where, count, columns, view, size, titles)
+    _layout(where, count, columns, view, size, titles, "functions")
     _check_cmap(where, cmap)
     bad = np.flatnonzero(~np.isfinite(functions).all(axis=1))
     if bad.size:
@@ -430,7 +436,7 @@ def render_segmentations(
                 f"{where}: segmentations[{n}] must be a NodalDecomposition, Segmentation or "
                 f"CutMesh, got {type(item).__name__}"
             )
-    _layout(where, len(items), columns, view, size, titles)
+    _layout(where, len(items), columns, view, size, titles, "segmentations")
     if not isinstance(colors, str) or colors not in ("sign", "domain"):
         raise RenderError(f"{where}: colors must be 'sign' or 'domain', got {colors!r}")
     path = _image_path(path, where)

@@ -25,6 +25,7 @@ from .mesh import Mesh
 
 __all__ = [
     "SegmentationErrors",
+    "as_face_labels",
     "consistency_errors",
     "cut_discrepancy",
     "cut_edges",
@@ -38,12 +39,29 @@ __all__ = [
 EXACT_FLOAT_INTEGER = 2.0**53
 
 
-def _codes(labels, name: str) -> np.ndarray:
-    """Segment codes 0..m-1 of one label per face (labels are names: only equality matters).
+def as_face_labels(labels, name: str = "labels") -> np.ndarray:
+    """`labels` checked as one segment label per face, as every measure here checks them.
 
     Integer and boolean labels are taken as they are, float labels only where they are integers
     within +-2**53 (what a float64 names exactly): a float label like 0.5, 1e300, inf or NaN is
     an error, not a segment, so a cast can never merge or invent segments.
+
+    Parameters
+    ----------
+    labels : array_like, shape (n_faces,)
+    name : str
+        The argument's name, for the messages.
+
+    Returns
+    -------
+    ndarray, shape (n_faces,)
+        The labels, of their own dtype (integer, boolean or integral float).
+
+    Raises
+    ------
+    NodalError
+        Not a non-empty 1-D array of integer labels (NaN, infinite, fractional or too large
+        floats; strings, objects, complex numbers; a masked array with masked entries).
     """
     if isinstance(labels, np.ma.MaskedArray) and np.ma.is_masked(labels):
         raise NodalError(
@@ -72,7 +90,12 @@ def _codes(labels, name: str) -> np.ndarray:
             )
     elif array.dtype.kind not in "iub":
         raise NodalError(f"{name} must hold integer labels, got dtype {array.dtype}")
-    return np.unique(array, return_inverse=True)[1].ravel()
+    return array
+
+
+def _codes(labels, name: str) -> np.ndarray:
+    """Segment codes 0..m-1 of one label per face (labels are names: only equality matters)."""
+    return np.unique(as_face_labels(labels, name), return_inverse=True)[1].ravel()
 
 
 def _weights(weights, n: int) -> np.ndarray:
@@ -81,6 +104,8 @@ def _weights(weights, n: int) -> np.ndarray:
     if weights is None:
         return np.ones(n)
     message = f"weights must be {n} finite non-negative numbers, not all zero (one per face)"
+    if isinstance(weights, np.ma.MaskedArray) and np.ma.is_masked(weights):
+        raise NodalError(f"{message}; got a masked array with masked entries: fill them")
     try:
         w = np.asarray(weights)
         if w.dtype.kind not in "biuf":
@@ -135,7 +160,8 @@ def rand_index(first, second, *, weights=None) -> float:
     weights : array_like, shape (n_faces,), optional
         Face weights; the pair ``(f, g)``, ``f != g``, weighs ``w_f w_g``. Default: all 1 (the
         plain count of pairs, which equals ``sklearn.metrics.rand_score``). Only their ratios
-        matter.
+        matter; a face of weight 0 takes no part (the limit of the measure as its weight goes to
+        0), so a segment all of whose faces weigh 0 is as if it were not there.
 
     Returns
     -------
@@ -270,20 +296,38 @@ def _cut_edges(mesh: Mesh, codes: np.ndarray) -> np.ndarray:
     return np.flatnonzero(low != high)
 
 
-def _edge_graph(mesh: Mesh) -> tuple[sp.csr_matrix, np.ndarray]:
+def _unit_vertices(mesh: Mesh) -> np.ndarray:
+    """The vertices scaled by a power of two to coordinates of magnitude in [1/2, 1).
+
+    The cut discrepancy is a ratio of lengths (a distance over the average radius), so it does
+    not change with the mesh's scale; computing it on coordinates of magnitude at most 1 keeps
+    the squares and products of lengths finite for meshes scaled by 1e150 or 1e-150 alike. A
+    power of two scales every float exactly, so on ordinary meshes the result is the same to
+    the bit as on the stored coordinates.
+    """
+    largest = np.abs(mesh.vertices).max()
+    if largest == 0:
+        return mesh.vertices
+    return np.ldexp(mesh.vertices, -int(np.frexp(largest)[1]))
+
+
+def _edge_graph(mesh: Mesh, vertices: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
     """The mesh's edge graph weighted by edge length, and the lengths of ``mesh.edges``."""
-    lengths = mesh.edge_lengths
+    lengths = np.linalg.norm(vertices[mesh.edges[:, 1]] - vertices[mesh.edges[:, 0]], axis=1)
     n = mesh.n_vertices
     graph = sp.coo_matrix((lengths, (mesh.edges[:, 0], mesh.edges[:, 1])), shape=(n, n))
     return graph.tocsr(), lengths
 
 
-def _average_radius(mesh: Mesh) -> float:
+def _average_radius(mesh: Mesh, vertices: np.ndarray) -> float:
     """Area-weighted mean distance from the surface to its area centroid (Chen et al. 2009)."""
-    areas = mesh.face_areas
-    centroids = mesh.vertices[mesh.faces].mean(axis=1)
-    centre = areas @ centroids / areas.sum()
-    return float(areas @ np.linalg.norm(centroids - centre, axis=1) / areas.sum())
+    corners = vertices[mesh.faces]
+    areas = 0.5 * np.linalg.norm(
+        np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
+    )
+    centroids = corners.mean(axis=1)
+    center = areas @ centroids / areas.sum()
+    return float(areas @ np.linalg.norm(centroids - center, axis=1) / areas.sum())
 
 
 def cut_discrepancy(first, second, *, mesh: Mesh) -> float:
@@ -339,14 +383,15 @@ def _cut_discrepancy(mesh: Mesh, first: np.ndarray, second: np.ndarray) -> float
         return 0.0
     if any(empty):
         return float("nan")
-    graph, lengths = _edge_graph(mesh)
+    vertices = _unit_vertices(mesh)
+    graph, lengths = _edge_graph(mesh, vertices)
     directed = []
     for source, target in ((cuts[1], cuts[0]), (cuts[0], cuts[1])):
         sources = np.unique(mesh.edges[source])
         distance = csgraph.dijkstra(graph, directed=False, indices=sources, min_only=True)
         edge_distance = distance[mesh.edges[target]].mean(axis=1)
         directed.append(lengths[target] @ edge_distance / lengths[target].sum())
-    return float(sum(directed) / _average_radius(mesh))
+    return float(sum(directed) / _average_radius(mesh, vertices))
 
 
 @dataclass(frozen=True)

@@ -27,8 +27,11 @@ def test_output_path_checks_without_creating(tmp_path):
         (lambda tmp: None, "path must be a str or os.PathLike .* got NoneType"),
         (lambda tmp: b"x.png", "path must be a str or os.PathLike .* got bytes"),
         (lambda tmp: 3, "path must be a str or os.PathLike .* got int"),
-        (lambda tmp: "", "path must name a file ending in .png, got ''"),
+        (lambda tmp: "", "path must name a file ending in .png .* got ''"),
         (lambda tmp: "   ", "path must name a file ending in .png"),
+        (lambda tmp: "x\0.png", "no NUL character"),
+        (lambda tmp: tmp / ("x" * 300 + ".png"), "cannot write .*File name too long"),
+        (lambda tmp: tmp / ("x" * 300) / "x.png", "cannot write .*File name too long"),
     ],
 )
 def test_output_path_refuses_what_cannot_be_written(tmp_path, make, match):

@@ -45,6 +45,7 @@ def test_noise_is_deterministic_for_a_seed_and_of_the_asked_sigma(bunny):
         ({"random_state": -1}, "random_state must be None, an integer >= 0"),
         ({"random_state": "seed"}, "random_state must be None, an integer >= 0"),
         ({"sigma_fraction": 1e308}, "makes .* invalid"),  # coordinates overflow to inf
+        ({"sigma_fraction": 1e300}, "makes .* invalid"),  # face areas overflow to inf
     ],
 )
 def test_noise_bad_arguments_raise_mesh_error(options, match):
@@ -134,5 +135,7 @@ def test_label_transfer_bad_input():
     fine, coarse = ng.icosphere(2), ng.icosphere(1)
     with pytest.raises(ng.NodalError, match="one per source face"):
         ng.transfer_face_labels(fine, np.arange(coarse.n_faces), coarse)
+    with pytest.raises(ng.NodalError, match="labels must hold integer labels; 1 of"):
+        ng.transfer_face_labels(fine, np.r_[0.5, np.zeros(fine.n_faces - 1)], fine)
     with pytest.raises(ng.NodalError, match="target must be a nodalgraph.Mesh"):
         ng.transfer_face_labels(fine, np.arange(fine.n_faces), None)

@@ -268,3 +268,10 @@ def test_any_view_size_and_columns_give_a_picture_or_a_render_error(view, size, 
             assert not (Path(folder) / "new").exists()  # nothing created
         else:
             assert written == path and _pixels(path).shape[2] == 3
+
+
+def test_masked_functions_are_refused(tmp_path, sphere):
+    values = np.ma.masked_array(np.ones(sphere.n_vertices), mask=np.arange(sphere.n_vertices) == 3)
+    with pytest.raises(ng.RenderError, match="masked array with masked entries"):
+        render_functions(sphere, values, tmp_path / "x.png")
+    assert not any(tmp_path.iterdir())

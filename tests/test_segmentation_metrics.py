@@ -323,3 +323,22 @@ def test_any_label_argument_gives_a_number_or_a_nodal_error(labels):
         assert "first" in str(exc) or "labels" in str(exc) or "faces" in str(exc)
     else:
         assert 0.0 <= value <= 1.0
+
+
+def test_masked_weights_are_refused():
+    weights = np.ma.masked_array([1.0, 2.0, 3.0], mask=[0, 1, 0])
+    with pytest.raises(ng.NodalError, match="masked array with masked entries"):
+        rand_index([0, 1, 1], [0, 0, 1], weights=weights)
+
+
+def test_cut_discrepancy_does_not_change_with_the_scale(sphere):
+    # A ratio of lengths: the same for the mesh scaled by 2**-200 .. 2**480 (powers of two scale
+    # every coordinate exactly, so the result is the same to the bit), and finite for 1e80,
+    # whose face areas (1e160 squared) overflow in the mesh's own float64 arithmetic.
+    first, second = _height_labels(sphere, 0.0), _height_labels(sphere, 0.3)
+    reference = cut_discrepancy(first, second, mesh=sphere)
+    for exponent in (-200, -40, 40, 480):
+        scaled = ng.Mesh(np.ldexp(sphere.vertices, exponent), sphere.faces)
+        assert cut_discrepancy(first, second, mesh=scaled) == reference
+    large = ng.Mesh(sphere.vertices * 1e80, sphere.faces)
+    assert cut_discrepancy(first, second, mesh=large) == pytest.approx(reference, rel=1e-13)

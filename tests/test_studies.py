@@ -223,3 +223,53 @@ def test_a_failing_pose_does_not_stop_the_pose_study(tmp_path):
     assert result.rand_error.shape == (1, 3)
     (failure,) = result.failures
     assert failure.path.endswith("ball-02.off") and "different faces" in failure.error
+
+
+def test_study_arguments_are_checked_before_any_model_runs(broken_benchmark):
+    from nodalgraph.studies import nodal_counts
+
+    with pytest.raises(ng.OperatorError, match="unknown operator kinds \\['fem_linaer'\\]"):
+        psb.psb_study(broken_benchmark, kind="fem_linaer", n=4)
+    with pytest.raises(ng.OperatorError, match="unknown operator kinds"):
+        nodal_counts.domain_count_study({"s": ng.icosphere(1)}, kinds=("nope",), n=3)
+    with pytest.raises(ng.NodalGraphError, match="classes must be a list of class names"):
+        psb.load_psb(broken_benchmark, classes="ball")
+    for limit in (0, -1, 1.5, "2", True):
+        with pytest.raises(ng.NodalGraphError, match="limit_per_class must be None or an"):
+            psb.load_psb(broken_benchmark, limit_per_class=limit)
+
+
+@pytest.mark.parametrize(
+    ("content", "match"),
+    [
+        (b"", "no labels; the file is empty"),
+        (b"1 2\n3 4\n", "2 lines hold other than one label, e.g. line 1"),
+        (b"0\n99999999999999999999999\n", "not an integer of 64 bits"),
+        (b"0\nx\n", "not an integer of 64 bits"),
+        (b"\x1f\x8b broken gzip", None),
+    ],
+)
+def test_read_segmentation_refuses_what_is_not_one_label_a_line(tmp_path, content, match):
+    path = tmp_path / ("x.seg.gz" if match is None else "x.seg")
+    path.write_bytes(content)
+    with pytest.raises(ng.MeshError, match=match or "not a readable segmentation file"):
+        psb.read_segmentation(path)
+
+
+def test_read_segmentation_bad_arguments(tmp_path):
+    (tmp_path / "good.seg").write_text("0\n1\n")
+    assert psb.read_segmentation(tmp_path / "good.seg", n_faces=np.int64(2)).tolist() == [0, 1]
+    with pytest.raises(ng.MeshError, match="path must be a str or os.PathLike, got NoneType"):
+        psb.read_segmentation(None)
+    with pytest.raises(ng.MeshError, match="n_faces must be None or an integer >= 1, got 'x'"):
+        psb.read_segmentation(tmp_path / "good.seg", n_faces="x")
+    with pytest.raises(ng.MeshError, match="path .*: not a readable segmentation file"):
+        psb.read_segmentation(tmp_path)
+
+
+def test_make_figures_refuses_a_string_for_only_and_a_non_bool_small(tmp_path):
+    with pytest.raises(ng.NodalGraphError, match="only must be a list of study names"):
+        ng.studies.make_figures(tmp_path / "out", only="counts")
+    with pytest.raises(ng.NodalGraphError, match="small must be True or False, got 'yes'"):
+        ng.studies.make_figures(tmp_path / "out", small="yes", only=["counts"])
+    assert not any(tmp_path.iterdir())

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from ..eigen import Spectrum, eigensolve
-from ..errors import NodalGraphError
+from ..errors import NodalGraphError, OperatorError
 from ..mesh import Mesh
-from ..operators import laplacian
+from ..operators import laplacian, operator_kinds
 from ..output import output_path, written_atomically
 
 
@@ -49,6 +49,34 @@ def data_root(root=None) -> Path:
         f"data root: none of {[str(c) for c in candidates]} is a folder; pass the shared data "
         "folder explicitly (--data DIR) or set NODALGRAPH_SHARED"
     )
+
+
+def checked_kinds(kinds, where: str) -> list[str]:
+    """Operator kinds checked before a study starts (a typo must not fail every model in turn).
+
+    Parameters
+    ----------
+    kinds : str or iterable of str
+    where : str
+        The study's name, for the message.
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    OperatorError
+        A kind that `ng.laplacian` does not know, or none at all.
+    """
+    kinds = [kinds] if isinstance(kinds, str) else list(kinds)
+    unknown = [kind for kind in kinds if not isinstance(kind, str) or kind not in operator_kinds()]
+    if unknown or not kinds:
+        raise OperatorError(
+            f"{where}: unknown operator kinds {unknown} (or none given); see ng.operator_kinds(): "
+            f"{sorted(operator_kinds())}"
+        )
+    return kinds
 
 
 def cached_eigenpairs(mesh: Mesh, kind: str, k: int, cache_dir=None):

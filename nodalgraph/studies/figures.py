@@ -140,10 +140,18 @@ def make_figures(out, *, small: bool = False, data=None, cache_dir=None, only=No
     Raises
     ------
     NodalGraphError
-        `only` names an unknown study, or there is no shared data folder (see `data_root`).
+        `small` not a bool, `only` a string or naming an unknown study, or no shared data folder
+        (see `data_root`).
     RenderError
         `out` is a file or lies under one.
     """
+    if not isinstance(small, (bool, np.bool_)):
+        raise NodalGraphError(f"make_figures: small must be True or False, got {small!r}")
+    if isinstance(only, (str, bytes)):
+        raise NodalGraphError(
+            f"make_figures: only must be a list of study names, got the string {only!r}; pass "
+            f"[{only!r}]"
+        )
     wanted = set(STUDIES) if only is None else set(only)
     if not wanted <= set(STUDIES):
         raise NodalGraphError(

@@ -19,7 +19,7 @@ from ..mesh import Mesh
 from ..mesh_io import load_mesh
 from ..nodal import courant_report, nodal_set
 from ..perturb import simplify
-from ._data import cached_eigenpairs, data_root, save_figure
+from ._data import cached_eigenpairs, checked_kinds, data_root, save_figure
 from .failures import attempt
 
 #: Models of ``models/closed/`` for Figure 5 (two pairs of similar shapes: genus-2 and genus-3
@@ -210,7 +210,10 @@ def nodal_length_study(
     ------
     MeshError
         `meshes` not a dict of meshes.
+    OperatorError
+        An unknown operator kind.
     """
+    checked_kinds(kind, "nodal_length_study")
     models, failures = {}, []
     for name, mesh in _checked_meshes(meshes, "nodal_length_study").items():
         value = attempt(
@@ -258,7 +261,10 @@ def domain_count_study(
     ------
     MeshError
         `meshes` not a dict of meshes.
+    OperatorError
+        An unknown operator kind.
     """
+    kinds = checked_kinds(kinds, "domain_count_study")
     models, failures = {}, []
     for name, mesh in _checked_meshes(meshes, "domain_count_study").items():
         by_kind = {}

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import gzip
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +22,7 @@ from ..mesh import Mesh
 from ..mesh_io import load_mesh
 from ..nodal import nodal_domains
 from ..segmentation_metrics import rand_index, segmentation_errors
-from ._data import cached_eigenpairs, data_root, save_figure
+from ._data import cached_eigenpairs, checked_kinds, data_root, save_figure
 from .failures import attempt, format_failures
 
 
@@ -83,20 +84,51 @@ def read_segmentation(path, n_faces: int | None = None) -> np.ndarray:
     Raises
     ------
     MeshError
-        Unreadable file, a non-integer line, or a count different from `n_faces`.
+        A bad `path` or `n_faces`, an unreadable or empty file, a line holding other than one
+        integer, or a count different from `n_faces`.
     """
+    if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
+        raise MeshError(
+            f"read_segmentation: path must be a str or os.PathLike, got {type(path).__name__}"
+        )
+    if n_faces is not None and (
+        isinstance(n_faces, (bool, np.bool_))
+        or not isinstance(n_faces, (int, np.integer))
+        or n_faces < 1
+    ):
+        raise MeshError(
+            f"read_segmentation: n_faces must be None or an integer >= 1, got {n_faces!r}"
+        )
     path = Path(path)
     try:
         data = path.read_bytes()
         if path.suffix == ".gz":
             data = gzip.decompress(data)
-        labels = np.array(data.split(), dtype=np.int64)
+        lines = [line.split() for line in data.splitlines()]
     except (OSError, EOFError, ValueError) as exc:
-        raise MeshError(f"{path}: not a readable segmentation file ({exc})") from None
+        raise MeshError(
+            f"read_segmentation: path {path}: not a readable segmentation file ({exc})"
+        ) from None
+    lines = [tokens for tokens in lines if tokens]
+    bad = [i for i, tokens in enumerate(lines) if len(tokens) != 1]
+    if bad:
+        raise MeshError(
+            f"read_segmentation: path {path}: {len(bad)} lines hold other than one label, e.g. "
+            f"line {bad[0] + 1}: {b' '.join(lines[bad[0]])[:40]!r}; the file has one integer per "
+            "face, one a line"
+        )
+    try:
+        labels = np.array([int(tokens[0]) for tokens in lines], dtype=np.int64)
+    except (ValueError, OverflowError) as exc:
+        raise MeshError(
+            f"read_segmentation: path {path}: a label is not an integer of 64 bits ({exc})"
+        ) from None
+    if labels.size == 0:
+        raise MeshError(f"read_segmentation: path {path}: no labels; the file is empty")
     if n_faces is not None and labels.size != n_faces:
         raise MeshError(
-            f"{path}: {labels.size} labels for a mesh of {n_faces} faces; the segmentation "
-            "belongs to another mesh"
+            f"read_segmentation: path {path}: {labels.size} labels for a mesh of {n_faces} faces; "
+            "the segmentation belongs to another mesh"
         )
     return labels
 
@@ -121,8 +153,22 @@ def load_psb(root=None, classes=None, limit_per_class: int | None = None) -> lis
     Raises
     ------
     NodalGraphError
-        No ``labels.csv``, an unknown class asked for, or a model without segmentations.
+        No ``labels.csv``, an unknown class asked for, `classes` a string, a bad
+        `limit_per_class`, or a model without segmentations.
     """
+    if isinstance(classes, str):
+        raise NodalGraphError(
+            f"load_psb: classes must be a list of class names, got the string {classes!r}; "
+            f"pass [{classes!r}]"
+        )
+    if limit_per_class is not None and (
+        isinstance(limit_per_class, (bool, np.bool_))
+        or not isinstance(limit_per_class, (int, np.integer))
+        or limit_per_class < 1
+    ):
+        raise NodalGraphError(
+            f"load_psb: limit_per_class must be None or an integer >= 1, got {limit_per_class!r}"
+        )
     root = data_root(root)
     folder = root if (root / "labels.csv").is_file() else root / "psb_segmentation_dev"
     table = folder / "labels.csv"
@@ -341,6 +387,8 @@ def psb_study(
     ------
     NodalError
         `n` below 2.
+    OperatorError
+        An unknown `kind`.
     NodalGraphError
         As `load_psb`.
     """
@@ -349,6 +397,7 @@ def psb_study(
     if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 2:
         raise NodalError(f"psb_study: n must be an integer >= 2, got {n!r}")
     n = int(n)
+    checked_kinds(kind, "psb_study")
     models = load_psb(root, classes, limit_per_class)
     scored, rows, failures = [], [], []
     for model in tqdm(models, disable=not progress, desc="PSB models"):

@@ -25,7 +25,7 @@ from ..nodal import nodal_domains
 from ..perturb import NOISE_FRACTION, add_noise, simplify, transfer_face_labels
 from ..render import render_segmentations
 from ..segmentation_metrics import match_labels, rand_index
-from ._data import cached_eigenpairs, data_root, save_figure
+from ._data import cached_eigenpairs, checked_kinds, data_root, save_figure
 from .failures import attempt
 
 
@@ -346,6 +346,7 @@ def pose_study(
         paths = paths[: 1 + max_poses]
     if len(paths) < 2:
         raise MeshError(f"pose_study: {folder} holds fewer than two poses")
+    checked_kinds(kind, "pose_study")
     reference = cached_eigenpairs(load_mesh(paths[0]), kind, n, cache_dir)
     names, rows, failures = [paths[0].name.split(".")[0]], [], []
     for path in paths[1:]:
