@@ -694,7 +694,7 @@ def _ref_stl_ascii(data: bytes):
     rows = [line.split() for line in raw if line.strip()]
     if not rows or rows[0][0] != "solid":
         raise _RefError("no solid")
-    corners, facet, ended = [], None, False
+    corners, facet, ended, loops = [], None, False, 0
     for row in rows[1:]:
         key = row[0]
         if ended:
@@ -706,7 +706,7 @@ def _ref_stl_ascii(data: bytes):
                     raise _RefError(f"a facet with {len(facet)} vertices")
                 corners += facet
                 lenient = True  # no endfacet
-            facet = []
+            facet, loops = [], 0
             if len(row) != 5 or row[1] != "normal":
                 lenient = True
             else:
@@ -730,7 +730,11 @@ def _ref_stl_ascii(data: bytes):
             facet = None
         elif key == "endsolid":
             ended = True
-        elif row not in (["outer", "loop"], ["endloop"]):
+        elif row in (["outer", "loop"], ["endloop"]):
+            loops += 1
+            if facet is None or loops > 2:
+                lenient = True  # a doubled or stray loop keyword: a strict reader may refuse it
+        else:
             lenient = True
     if facet is not None:
         if len(facet) != 3:
@@ -1355,6 +1359,8 @@ def run_special_file(ng, judge, params, work: Path):
         (work / "plain").write_bytes(valid)
         arg = work / "plain" / "x.off"
     names = [Path(os.fsdecode(arg)).name] if isinstance(arg, (str, bytes, Path)) else ["path"]
+    if isinstance(arg, bytes):
+        names.append("path")
     if name.startswith("repair_"):
         names = ["repair"]
     if expect in ("valid", "either"):
@@ -2086,7 +2092,7 @@ def gen_eigensolve(rng, count):
         for k in ks_bad:
             expr = f"ng.eigensolve({mesh}, {k}, solver={solver})"
             if k == "np.uint8(255)" and mesh == "O3":
-                table.append((expr, "either", ["k"], "spectrum", (mesh, 255)))
+                table.append((expr, "valid", ["k"], "spectrum", (mesh, 255)))
                 continue
             table.append((expr, "error", ["k"], None, None))
         table.append(
