@@ -38,6 +38,7 @@ from .mesh import Mesh, clean_mesh
 _POINT_FORMATS = frozenset({"xyz"})
 
 #: An OBJ face corner whose vertex index is 0 (OBJ counts from 1, or from -1 backwards).
+_OBJ_NON_ASCII_RECORD = re.compile(rb"^[ \t]*(v|vt|vn|vp|f|l|p)[ \t][^\n#]*?[\x80-\xff]", re.M)
 _OBJ_ZERO_INDEX = re.compile(rb"^[ \t]*f[ \t](?:[^\n]*?[ \t])?[+]?0+(?=[/ \t\r\n]|$)", re.MULTILINE)
 
 #: An OBJ vertex record, and a face record with four or more corners.
@@ -213,9 +214,15 @@ def _read_off(text: str, name: str) -> tuple[np.ndarray, np.ndarray]:
     lines are looked at one by one only to word an error message.
     """
     text = re.sub(r"#[^\n]*", "", text)
-    codes = np.frombuffer(text.encode("utf-8", "surrogateescape"), dtype=np.uint8)
-    if codes.size != len(text):  # a non-ASCII character outside comments: not a number anyway
-        codes = np.frombuffer(text.encode("ascii", "replace"), dtype=np.uint8)
+    if not text.isascii():
+        # Python reads the digits of other scripts as numbers (float("\u0661") is 1.0): an OFF
+        # file's records are ASCII, so any other character outside a comment is a defect.
+        where = next(i for i, c in enumerate(text) if not c.isascii())
+        raise MeshError(
+            f"{name}: line {text.count(chr(10), 0, where) + 1}: the character {text[where]!r} "
+            "is not ASCII; OFF records hold ASCII numbers only (comments may hold any text)"
+        )
+    codes = np.frombuffer(text.encode("ascii"), dtype=np.uint8)
     newline = codes == 10
     blank = np.isin(codes, (9, 10, 11, 12, 13, 32))
     starts_token = ~blank & np.concatenate([[True], blank[:-1]])
@@ -477,6 +484,13 @@ def _read_obj(text: str, name: str) -> tuple[np.ndarray, np.ndarray]:
     import trimesh
 
     data = text.encode("utf-8")
+    match = _OBJ_NON_ASCII_RECORD.search(data)
+    if match:  # float("\u0661") is 1.0: only ASCII digits make a number of an OBJ record
+        line = data.count(b"\n", 0, match.start()) + 1
+        raise MeshError(
+            f"{name}: line {line}: a {match.group(1).decode()!r} record holds a character that "
+            "is not ASCII; OBJ coordinates and indices are ASCII numbers"
+        )
     match = _OBJ_ZERO_INDEX.search(data)
     if match:
         line = data.count(b"\n", 0, match.start()) + 1

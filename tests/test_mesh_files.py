@@ -349,6 +349,17 @@ def test_utf16_text(tmp_path, suffix, key, encoding):
         ng.load_mesh(path)
 
 
+@pytest.mark.parametrize(("suffix", "key"), [("off", "plain.off"), ("obj", "plain.obj")])
+def test_digits_of_other_scripts_are_not_numbers(tmp_path, suffix, key):
+    # float("\u0661") (ARABIC-INDIC DIGIT ONE) is 1.0 in Python: the readers must not agree.
+    lines = VALID[key].splitlines()
+    row = next(i for i, line in enumerate(lines) if line in ("0 0 0", "v 0 0 0"))
+    lines[row] = lines[row].replace("0", "\u0661", 1)
+    path = write(tmp_path, f"digits.{suffix}", "\n".join(lines).encode())
+    with pytest.raises(MeshError, match=rf"digits\.{suffix}: line {row + 1}: .*not ASCII"):
+        ng.load_mesh(path)
+
+
 def test_latin1_comments_are_read(tmp_path):
     data = "# caf\xe9\n".encode("latin-1") + VALID["plain.obj"].encode()
     assert np.array_equal(load_strictly(write(tmp_path, "latin.obj", data)).faces, SQUARE_F)
