@@ -852,6 +852,7 @@ def test_script_downloads_unpacks_and_lays_out(tmp_path, http_files):
 # The development copies in ../shared/data
 
 
+@pytest.mark.slow
 def test_shrec07_dev_copy(tmp_path):
     source = shared_path("shrec07_watertight_dev")
     module = SCRIPTS["shrec07_watertight"]
@@ -870,6 +871,7 @@ def test_shrec07_dev_copy(tmp_path):
         assert ng.load_mesh(folder / row["file"]).n_faces > 0
 
 
+@pytest.mark.slow
 def test_psb_dev_copy(tmp_path):
     source = shared_path("psb_segmentation_dev")
     shared_path("shrec07_watertight_dev")

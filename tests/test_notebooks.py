@@ -40,6 +40,7 @@ def test_committed_notebook_has_no_outputs(path):
     assert not dirty, f"{path.name}: strip the outputs of cells {dirty} before committing"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[path.stem for path in NOTEBOOKS])
 def test_notebook_runs_on_small_inputs(path, tmp_path, monkeypatch):
     if path.stem in NEEDS_SHARED_DATA:

@@ -75,6 +75,7 @@ def test_psb_loader_reads_models_and_their_segmentations():
         psb.load_psb(shared_path(), classes=["spaceship"])
 
 
+@pytest.mark.slow
 def test_small_run_writes_every_figure(tmp_path):
     shared_path()
     assert main(["--out", str(tmp_path), "--small"]) == 0

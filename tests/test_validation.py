@@ -413,14 +413,17 @@ def sphere_study():
     return run_study([case], ["fem_cubic", "belkin", *LINEAR_ON_BOUNDED], k=200, refine=False)
 
 
+@pytest.mark.slow
 def test_rectangle_cubic_fem_below_0_005(rectangle_study):
     assert _median_101_200(rectangle_study.find("rectangle, jittered", "fem_cubic")) < 0.005
 
 
+@pytest.mark.slow
 def test_rectangle_lumped_cubic_fem_below_0_1(rectangle_study):
     assert _median_101_200(rectangle_study.find("rectangle, jittered", "fem_cubic_lumped")) < 0.1
 
 
+@pytest.mark.slow
 def test_rectangle_linear_fem_below_0_8(rectangle_study):
     assert _median_101_200(rectangle_study.find("rectangle, jittered", "fem_linear")) < 0.8
 
@@ -445,6 +448,7 @@ def test_linear_fem_on_right_triangle_grids_is_accurate_but_out_of_order():
     assert np.median(result.score.best_match_errors[100:200]) < 0.1
 
 
+@pytest.mark.slow
 def test_rectangle_cubic_fem_beats_every_linear_method_after_refinement(rectangle_study):
     cubic = _median_101_200(rectangle_study.find("rectangle, jittered", "fem_cubic"))
     for kind in LINEAR_ON_BOUNDED:
@@ -456,6 +460,7 @@ def test_rectangle_cubic_fem_beats_every_linear_method_after_refinement(rectangl
         assert cubic < _median_101_200(refined), kind
 
 
+@pytest.mark.slow
 def test_sphere_cubic_fem_below_0_002_and_every_linear_method(sphere_study):
     cubic = _median_101_200(sphere_study.find("sphere", "fem_cubic"))
     assert cubic < 0.002
@@ -463,6 +468,7 @@ def test_sphere_cubic_fem_below_0_002_and_every_linear_method(sphere_study):
         assert cubic < _median_101_200(sphere_study.find("sphere", kind)), kind
 
 
+@pytest.mark.slow
 def test_study_table_and_rankings(rectangle_study):
     rows = error_rows(rectangle_study)
     cubic = next(r for r in rows if r.operator == "fem_cubic")
@@ -510,6 +516,7 @@ def test_a_failing_run_does_not_stop_the_study():
     assert "failed: SolverError" in markdown_table(error_rows(study))
 
 
+@pytest.mark.slow
 def test_command_writes_figures_and_table(tmp_path):
     from nodalgraph.validation.__main__ import main
 
