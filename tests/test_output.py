@@ -41,14 +41,19 @@ def test_output_path_refuses_what_cannot_be_written(tmp_path, make, match):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
 
 
-def test_output_path_refuses_a_folder_without_write_permission(tmp_path):
+def test_output_path_refuses_a_folder_without_write_permission(tmp_path, monkeypatch):
     folder = tmp_path / "locked"
     folder.mkdir(mode=0o500)
     try:
-        if os.access(folder, os.W_OK):
-            pytest.skip("this user writes into read-only folders (root)")
+        # Root writes into read-only folders, so the permission check is what is tested: the
+        # operating system's answer for this folder is that of a user who may not write here.
+        real_access = os.access
+        monkeypatch.setattr(
+            os, "access", lambda path, mode: real_access(path, mode) and path != folder
+        )
         with pytest.raises(ng.RenderError, match="locked' is not writable"):
             output_path(folder / "x.png", [".png"], "f")
+        assert list(folder.iterdir()) == []
     finally:
         folder.chmod(0o700)
 
