@@ -253,12 +253,7 @@ def test_extreme_scales_give_the_scaled_operator(scale):
     # the stiffness is unchanged and the mass scales by s^2; at s = 1e80 t^2 alone would
     # overflow a float.
     mesh = _bumpy_sphere()
-    try:
-        scaled = ng.Mesh(mesh.vertices * scale, mesh.faces)
-    except ng.MeshError:
-        pytest.skip(f"meshes scaled by {scale:g} are refused at the boundary")
-    if not np.isfinite(scaled.face_areas).all():
-        pytest.skip(f"Mesh.face_areas overflow at scale {scale:g} (a defect of mesh.py)")
+    scaled = ng.Mesh(mesh.vertices * scale, mesh.faces)
     op, scaled_op = ng.laplacian(mesh, "belkin"), ng.laplacian(scaled, "belkin")
     assert scaled_op.parameters["t"] == pytest.approx(scale**2 * op.parameters["t"], rel=1e-13)
     # Rounding of the scaled coordinates and areas (a few eps each, through exp of O(1) values)
