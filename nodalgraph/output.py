@@ -11,7 +11,9 @@ Every writer of the package (pictures, PLY files, the studies' tables) goes thro
    the temporary file and the folders created for it are removed: a failed write leaves nothing
    behind, and a reader never sees half a file.
 
-Both raise `RenderError` (the stage of pictures and output files, see `nodalgraph.errors`).
+Both raise `RenderError` (the stage of pictures and output files, see `nodalgraph.errors`), or
+the exception class given as `error`: a package built on nodalgraph (``retrieval``) passes its
+own, so that a bad output path is one error of that package's family like its other bad inputs.
 """
 
 from __future__ import annotations
@@ -27,7 +29,14 @@ from .errors import RenderError
 __all__ = ["output_path", "written_atomically"]
 
 
-def output_path(path, suffixes: Sequence[str], where: str, *, argument: str = "path") -> Path:
+def output_path(
+    path,
+    suffixes: Sequence[str],
+    where: str,
+    *,
+    argument: str = "path",
+    error: type[Exception] = RenderError,
+) -> Path:
     """`path` checked as a file to write, without creating anything.
 
     Parameters
@@ -39,6 +48,8 @@ def output_path(path, suffixes: Sequence[str], where: str, *, argument: str = "p
         The calling function's name, for the messages.
     argument : str
         The argument's name, for the messages.
+    error : exception class
+        What is raised (`RenderError` by default; the caller's package's own class otherwise).
 
     Returns
     -------
@@ -46,52 +57,52 @@ def output_path(path, suffixes: Sequence[str], where: str, *, argument: str = "p
 
     Raises
     ------
-    RenderError
+    RenderError (or `error`)
         `path` is not a str or path, is empty, is a folder, has a suffix not in `suffixes` (a
         missing suffix too: matplotlib would append one and write another file), lies under a
         file, or its nearest existing folder cannot be written into.
     """
     if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
-        raise RenderError(
+        raise error(
             f"{where}: {argument} must be a str or os.PathLike naming the file to write, got "
             f"{type(path).__name__}"
         )
     text = os.fspath(path)
     if not isinstance(text, str) or not text.strip() or "\0" in text:
-        raise RenderError(
+        raise error(
             f"{where}: {argument} must name a file ending in {suffixes[0]} (not empty, no NUL "
             f"character), got {text!r}"
         )
     path = Path(text)
     try:
-        return _checked(path, text, suffixes, where, argument)
+        return _checked(path, text, suffixes, where, argument, error)
     except OSError as exc:  # e.g. a name longer than the file system allows (ENAMETOOLONG)
-        raise RenderError(
+        raise error(
             f"{where}: cannot write {text!r} ({exc.strerror or exc}); choose another {argument}"
         ) from None
 
 
-def _checked(path: Path, text: str, suffixes, where: str, argument: str) -> Path:
+def _checked(path: Path, text: str, suffixes, where: str, argument: str, error) -> Path:
     """The checks of `output_path` that ask the file system (which may raise OSError)."""
     if path.is_dir():
-        raise RenderError(
+        raise error(
             f"{where}: {argument} {text!r} is a folder; give a file name in it ending in "
             f"{suffixes[0]}"
         )
     if path.suffix.lower() not in suffixes:
-        raise RenderError(
+        raise error(
             f"{where}: {argument} {text!r} must end in one of {list(suffixes)}, got "
             f"{path.suffix or 'no suffix'!r}"
         )
     absolute = path.absolute()
     existing = next(p for p in absolute.parents if p.exists())
     if not existing.is_dir():
-        raise RenderError(
+        raise error(
             f"{where}: cannot write {text!r}: {str(existing)!r} is a file, not a folder; choose "
             "another location"
         )
     if not os.access(existing, os.W_OK | os.X_OK):
-        raise RenderError(
+        raise error(
             f"{where}: cannot write {text!r}: the folder {str(existing)!r} is not writable; "
             "choose a writable location"
         )
@@ -99,7 +110,9 @@ def _checked(path: Path, text: str, suffixes, where: str, argument: str) -> Path
 
 
 @contextlib.contextmanager
-def written_atomically(path: Path, where: str) -> Iterator[Path]:
+def written_atomically(
+    path: Path, where: str, *, error: type[Exception] = RenderError
+) -> Iterator[Path]:
     """A temporary file to write `path` through, renamed onto `path` when the block succeeds.
 
     Parameters
@@ -108,6 +121,8 @@ def written_atomically(path: Path, where: str) -> Iterator[Path]:
         The target, checked by `output_path`. Its missing parent folders are created here.
     where : str
         The calling function's name, for the messages.
+    error : exception class
+        What is raised (`RenderError` by default), as in `output_path`.
 
     Yields
     ------
@@ -117,7 +132,7 @@ def written_atomically(path: Path, where: str) -> Iterator[Path]:
 
     Raises
     ------
-    RenderError
+    RenderError (or `error`)
         A folder cannot be created, or the file cannot be written or renamed (``OSError``
         underneath). Any exception of the block is re-raised after the clean-up.
     """
@@ -127,7 +142,7 @@ def written_atomically(path: Path, where: str) -> Iterator[Path]:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         _remove_folders(created)
-        raise RenderError(
+        raise error(
             f"{where}: cannot create the folder of {str(path)!r} ({exc}); choose a writable "
             "location"
         ) from None
@@ -140,7 +155,7 @@ def written_atomically(path: Path, where: str) -> Iterator[Path]:
             pass
     except OSError as exc:
         _remove_folders(created)
-        raise RenderError(
+        raise error(
             f"{where}: cannot write {str(path)!r} ({exc}); choose a writable location"
         ) from None
     try:
@@ -150,7 +165,7 @@ def written_atomically(path: Path, where: str) -> Iterator[Path]:
         temporary.unlink(missing_ok=True)
         _remove_folders(created)
         if isinstance(exc, OSError):
-            raise RenderError(
+            raise error(
                 f"{where}: cannot write {str(path)!r} ({exc}); choose a writable location"
             ) from None
         raise

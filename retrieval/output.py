@@ -1,4 +1,4 @@
-"""The retrieval package's output files: `nodalgraph.output`'s checks and atomic writes.
+"""The retrieval package's output files: `nodalgraph.output` raising `RetrievalError`.
 
 The same two steps as every writer of nodalgraph (check the path before any work, then write it
 whole or not at all), with the package's own exception: a bad output path given to a function of
@@ -8,12 +8,11 @@ and what to change), as every other bad input of the package does.
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 from nodalgraph import output
-from nodalgraph.errors import RenderError
 
 from .errors import RetrievalError
 
@@ -21,30 +20,10 @@ __all__ = ["output_path", "written_atomically"]
 
 
 def output_path(path, suffixes: Sequence[str], where: str, *, argument: str = "path") -> Path:
-    """`path` checked as a file to write, without creating anything (`nodalgraph.output`).
-
-    Raises
-    ------
-    RetrievalError
-        Every defect `nodalgraph.output.output_path` refuses, with its message.
-    """
-    try:
-        return output.output_path(path, suffixes, where, argument=argument)
-    except RenderError as exc:
-        raise RetrievalError(str(exc)) from None
+    """`nodalgraph.output.output_path` raising `RetrievalError`."""
+    return output.output_path(path, suffixes, where, argument=argument, error=RetrievalError)
 
 
-@contextlib.contextmanager
-def written_atomically(path: Path, where: str) -> Iterator[Path]:
-    """A temporary file to write `path` through, renamed onto it when the block succeeds.
-
-    Raises
-    ------
-    RetrievalError
-        The folder or the file cannot be created, written or renamed; nothing is left behind.
-    """
-    try:
-        with output.written_atomically(path, where) as partial:
-            yield partial
-    except RenderError as exc:
-        raise RetrievalError(str(exc)) from None
+def written_atomically(path: Path, where: str) -> AbstractContextManager[Path]:
+    """`nodalgraph.output.written_atomically` raising `RetrievalError`."""
+    return output.written_atomically(path, where, error=RetrievalError)

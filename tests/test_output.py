@@ -99,3 +99,41 @@ def test_a_folder_that_existed_is_kept(tmp_path):
         with written_atomically(tmp_path / "kept" / "x.md", "f"):
             raise KeyError("x")
     assert (tmp_path / "kept").is_dir() and not any((tmp_path / "kept").iterdir())
+
+
+class _OtherPackageError(ValueError):
+    """A package built on nodalgraph, with its own exception family."""
+
+
+def test_another_package_gets_its_own_error_class(tmp_path):
+    (tmp_path / "a_file").write_text("")
+    with pytest.raises(_OtherPackageError, match="g: cannot write .* is a file, not a folder"):
+        output_path(tmp_path / "a_file" / "x.png", [".png"], "g", error=_OtherPackageError)
+    with pytest.raises(_OtherPackageError, match="g: path .* must end in one of"):
+        output_path(tmp_path / "x.stl", [".png"], "g", error=_OtherPackageError)
+    target = tmp_path / "new" / ("x" * 300 + ".md")
+    with pytest.raises(_OtherPackageError, match="g: cannot write .* choose a writable location"):
+        with written_atomically(target, "g", error=_OtherPackageError) as partial:
+            partial.write_text("whole")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+    # The default stays the stage's own class, which the other one is not.
+    assert not issubclass(_OtherPackageError, ng.RenderError)
+    with pytest.raises(ng.RenderError):
+        output_path(tmp_path / "x.stl", [".png"], "g")
+
+
+def test_retrieval_output_raises_retrieval_errors(tmp_path):
+    import retrieval
+    from retrieval.output import output_path as retrieval_output_path
+    from retrieval.output import written_atomically as retrieval_written_atomically
+
+    with pytest.raises(retrieval.RetrievalError, match="h: path .* is a folder"):
+        retrieval_output_path(tmp_path, [".png"], "h")
+    target = tmp_path / "new" / ("x" * 300 + ".md")
+    with pytest.raises(retrieval.RetrievalError, match="h: cannot write"):
+        with retrieval_written_atomically(target, "h") as partial:
+            partial.write_text("whole")
+    written = retrieval_output_path(tmp_path / "ok.md", [".md"], "h")
+    with retrieval_written_atomically(written, "h") as partial:
+        partial.write_text("whole")
+    assert [p.name for p in tmp_path.iterdir()] == ["ok.md"]
