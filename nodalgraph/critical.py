@@ -54,17 +54,14 @@ polyhedral surfaces", Amer. Math. Monthly 77 (1970), 475-485. H. Edelsbrunner an
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from .eigen import Spectrum
-from .errors import NodalError, first_indices
+from .errors import NodalError, describe_value
 from .mesh import Mesh
-from .operators.base import Operator
-from .refine import dof_mesh
+from .sources import eigenfunction_index, eigenfunction_values, pl_mesh, resolve_function
 
 __all__ = [
     "BOUNDARY_RULES",
@@ -228,9 +225,19 @@ def critical_points(
     Euler characteristic); ties by simulation of simplicity (Edelsbrunner and Muecke 1990).
     Vectorised over the packed rings: O(E) array operations, no loop over vertices.
     """
-    rule = _rule("critical_points", boundary)
-    mesh, array, index = _resolve(source, values, index)
-    return _critical(_Rings.of(mesh), array, rule, index)
+    where = "critical_points"
+    rule = _rule(where, boundary)
+    if isinstance(source, Spectrum):
+        # The index may come positionally, in the place of the values (the issue's signature).
+        if (values is None) == (index is None):
+            raise NodalError(
+                f"{where}: with a Spectrum give the eigenfunction's 1-based index once, "
+                f"critical_points(spectrum, i) or critical_points(spectrum, index=i), got "
+                f"{'neither' if index is None else 'both'}"
+            )
+        index, values = (values if index is None else index), None
+    function = resolve_function(where, source, index, values, exact_integers=True)
+    return _critical(_Rings.of(function.pl_mesh), function.values, rule, function.index)
 
 
 def critical_counts(spectrum, indices=None, *, boundary: str = "sublevel") -> CriticalCounts:
@@ -279,15 +286,15 @@ def critical_counts(spectrum, indices=None, *, boundary: str = "sublevel") -> Cr
         if isinstance(indices, (str, bytes)) or np.ndim(indices) != 1:
             raise NodalError(
                 f"{where}: indices must be a sequence of 1-based eigenfunction indices, got "
-                f"{_describe(indices)}"
+                f"{describe_value(indices)}"
             )
-        chosen = [_eigen_index(where, spectrum, i) for i in indices]
-    mesh, _ = _pl_mesh(where, spectrum.operator)
+        chosen = [eigenfunction_index(where, spectrum, i) for i in indices]
+    mesh, _ = pl_mesh(where, spectrum.operator)
     rings = _Rings.of(mesh)
     counts = np.zeros((3, len(chosen)), dtype=np.int64)
     chi = mesh.euler_characteristic
     for column, i in enumerate(chosen):
-        found = _critical(rings, _eigenvector(where, spectrum, i), rule, i)
+        found = _critical(rings, eigenfunction_values(where, spectrum, i), rule, i)
         counts[:, column] = found.n_minima, found.n_maxima, found.n_saddles
         chi = found.euler_characteristic
     ids = np.array(chosen, dtype=np.int64)
@@ -333,11 +340,6 @@ class _Rings:
             mesh, owner, rings.neighbors, successor, has_successor, first, last, rings.sizes,
             rings.closed,
         )  # fmt: skip
-
-
-# The DOF mesh of each higher-order operator, built once (a Mesh is validated on construction,
-# and its rings are cached on it); weak, so that an operator's goes with it.
-_DOF_MESHES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _critical(rings: _Rings, values: np.ndarray, rule: str, index: int | None) -> CriticalPoints:
@@ -392,145 +394,10 @@ def _read_only(array: np.ndarray) -> np.ndarray:
     return array
 
 
-def _describe(value) -> str:
-    if isinstance(value, np.ndarray):
-        return f"an array of shape {value.shape} and dtype {value.dtype}"
-    text = repr(value)
-    return text if len(text) <= 60 else f"a {type(value).__name__}"
-
-
 def _rule(where: str, boundary) -> str:
     if not isinstance(boundary, str) or boundary not in BOUNDARY_RULES:
         raise NodalError(
             f"{where}: boundary must be one of {BOUNDARY_RULES} (the rule at boundary vertices), "
-            f"got {_describe(boundary)}"
+            f"got {describe_value(boundary)}"
         )
     return boundary
-
-
-def _resolve(source, values, index):
-    where = "critical_points"
-    if isinstance(source, Spectrum):
-        if (values is None) == (index is None):
-            raise NodalError(
-                f"{where}: with a Spectrum give the eigenfunction's 1-based index once, "
-                f"critical_points(spectrum, i) or critical_points(spectrum, index=i), got "
-                f"{'neither' if index is None else 'both'}"
-            )
-        index = _eigen_index(where, source, values if index is None else index)
-        mesh, _ = _pl_mesh(where, source.operator)
-        return mesh, _eigenvector(where, source, index), index
-    kind = "an Operator" if isinstance(source, Operator) else "a Mesh"
-    if index is not None and isinstance(source, (Mesh, Operator)):
-        raise NodalError(
-            f"{where}: index is the eigenfunction index of a Spectrum; with {kind} give the "
-            f"function's values, got index={_describe(index)}"
-        )
-    if values is None and isinstance(source, (Mesh, Operator)):
-        raise NodalError(
-            f"{where}: values is missing: with {kind} give the function's values, one per "
-            "vertex or DOF"
-        )
-    if isinstance(source, Mesh):
-        return source, _as_values(where, values, source.n_vertices, "mesh.n_vertices"), None
-    if isinstance(source, Operator):
-        mesh, n = _pl_mesh(where, source)
-        return mesh, _as_values(where, values, n, "operator.n_dofs"), None
-    raise NodalError(
-        f"{where}: source must be a Mesh (with one value per vertex), an Operator (one value per "
-        f"DOF) or a Spectrum (with a 1-based eigenfunction index), got {type(source).__name__}"
-    )
-
-
-def _pl_mesh(where: str, operator: Operator) -> tuple[Mesh, int]:
-    """The mesh whose vertices are the operator's DOFs, and the number of DOFs."""
-    if operator.order == 1:
-        if operator.n_dofs != operator.mesh.n_vertices:
-            raise NodalError(
-                f"{where}: operator {operator.kind!r} has order 1 but {operator.n_dofs} DOFs for "
-                f"{operator.mesh.n_vertices} vertices; order-1 DOFs must be the vertices"
-            )
-        return operator.mesh, operator.n_dofs
-    mesh = _DOF_MESHES.get(operator)
-    if mesh is None:
-        mesh = _DOF_MESHES[operator] = dof_mesh(operator)[0]
-    return mesh, operator.n_dofs
-
-
-def _eigen_index(where: str, spectrum: Spectrum, index) -> int:
-    if isinstance(index, (bool, np.bool_)) or not isinstance(index, (int, np.integer)):
-        hint = ""
-        if isinstance(index, (np.ndarray, list, tuple)):
-            hint = "; for a function's values pass spectrum.operator (or its mesh) instead"
-        raise NodalError(
-            f"{where}: an eigenfunction index must be an integer (1-based: 1 is the first "
-            f"eigenvector, the constant on closed meshes), got {_describe(index)}{hint}"
-        )
-    i = int(index)
-    if not 1 <= i <= spectrum.k:
-        raise NodalError(
-            f"{where}: index={i} is outside 1..{spectrum.k} (eigenfunction indices count from 1 "
-            f"as in the paper; the spectrum holds k={spectrum.k} eigenpairs)"
-        )
-    return i
-
-
-def _eigenvector(where: str, spectrum: Spectrum, index: int) -> np.ndarray:
-    column = np.asarray(spectrum.eigenvectors[:, index - 1], dtype=np.float64)
-    bad = np.flatnonzero(~np.isfinite(column))
-    if bad.size:
-        raise NodalError(
-            f"{where}: eigenfunction {index} is NaN or infinite at {bad.size} DOFs, e.g. "
-            f"{first_indices(bad)}"
-        )
-    return column
-
-
-def _as_values(where: str, values, n: int, what: str) -> np.ndarray:
-    """`values` as a finite array of shape (n,): floats as float64, integers as they are.
-
-    Integers keep their dtype so that large ones compare exactly (float64 would merge those
-    beyond 2**53 into ties); ties are harmless anyway, but a conversion should not make them.
-    """
-    message = f"{where}: values must be a real numeric array of shape ({n},) ({what}), got "
-    if sp.issparse(values):
-        raise NodalError(message + f"a sparse {type(values).__name__}; pass values.toarray()")
-    if np.ma.isMaskedArray(values):
-        masked = np.flatnonzero(np.ma.getmaskarray(values))
-        if masked.size:
-            raise NodalError(
-                f"{where}: values is a masked array with {masked.size} masked entries, at "
-                f"{first_indices(masked)}; critical points need a value at every vertex: fill "
-                "them (values.filled(...)) or pass a plain array"
-            )
-        values = np.ma.getdata(values)
-    if isinstance(values, (int, np.integer)) and not isinstance(values, (bool, np.bool_)):
-        raise NodalError(
-            message + f"the integer {values!r}; an eigenfunction index goes with a Spectrum"
-        )
-    try:
-        array = np.asarray(values)
-    except (TypeError, ValueError):
-        raise NodalError(message + type(values).__name__) from None
-    if np.iscomplexobj(array):
-        raise NodalError(message + "complex values; pass the real part if that is meant")
-    if array.dtype.kind not in "biuf":
-        got = type(values).__name__ if array.ndim == 0 else f"dtype {array.dtype}"
-        raise NodalError(message + got)
-    if array.shape != (n,):
-        raise NodalError(
-            f"{where}: values must have shape ({n},) (one value per vertex or DOF, {what}), got "
-            f"shape {array.shape}"
-        )
-    if array.dtype.kind == "b":
-        return np.array(array, dtype=np.int8)
-    if array.dtype.kind in "iu":
-        return np.array(array)
-    with np.errstate(over="ignore"):  # a long double beyond float64's range becomes inf: refused
-        array = np.array(array, dtype=np.float64)
-    bad = np.flatnonzero(~np.isfinite(array))
-    if bad.size:
-        raise NodalError(
-            f"{where}: values are NaN or infinite at {bad.size} entries, e.g. {first_indices(bad)}"
-        )
-    return array

@@ -25,6 +25,8 @@ pictures and output files     `RenderError`
 
 from __future__ import annotations
 
+import numpy as np
+
 
 class NodalGraphError(Exception):
     """Base class of every exception raised on purpose by nodalgraph."""
@@ -76,3 +78,22 @@ def first_indices(indices, limit: int = 5) -> str:
     items = [int(i) for i in list(indices)[:limit]]
     text = ", ".join(str(i) for i in items)
     return f"[{text}{', ...' if len(indices) > limit else ''}]"
+
+
+def describe_value(value) -> str:
+    """A short description of a received value for an error message.
+
+    Parameters
+    ----------
+    value : object
+
+    Returns
+    -------
+    str
+        Its repr when short (``"2.5"``, ``"'2'"``, ``"None"``), an array's shape and dtype, or
+        else its type (``"a dict"``): a message never holds a whole mesh's worth of numbers.
+    """
+    if isinstance(value, np.ndarray):
+        return f"an array of shape {value.shape} and dtype {value.dtype}"
+    text = repr(value)
+    return text if len(text) <= 60 else f"a {type(value).__name__}"

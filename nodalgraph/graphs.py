@@ -27,7 +27,7 @@ import networkx as nx
 import numpy as np
 
 from .eigen import Spectrum
-from .errors import NodalError
+from .errors import NodalError, describe_value
 from .nodal import NodalDecomposition, nodal_domains
 from .operators.base import operator_kinds
 from .output import output_path, written_atomically
@@ -235,7 +235,8 @@ class GraphSequence:
         indices = np.asarray(self.indices)
         if indices.ndim != 1 or (indices.size and indices.dtype.kind not in "iu"):
             raise NodalError(
-                f"{where}: indices must be a 1-D array of integers, got {_describe(self.indices)}"
+                f"{where}: indices must be a 1-D array of integers, got "
+                f"{describe_value(self.indices)}"
             )
         try:
             eigenvalues = np.asarray(self.eigenvalues, dtype=np.float64)
@@ -277,7 +278,7 @@ class GraphSequence:
         object.__setattr__(self, "eigenvalues", _read_only(eigenvalues))
         area = self.area
         if isinstance(area, (bool, np.bool_)) or not isinstance(area, (int, float, np.number)):
-            raise NodalError(f"{where}: area must be a number, got {_describe(area)}")
+            raise NodalError(f"{where}: area must be a number, got {describe_value(area)}")
         if not 0 < float(area) < math.inf:
             raise NodalError(f"{where}: area must be finite and > 0, got {float(area)!r}")
         if self.operator_kind not in operator_kinds():
@@ -308,7 +309,7 @@ class GraphSequence:
         if len(where) == 0:
             raise NodalError(
                 f"GraphSequence.graph: index must be one of the sequence's indices "
-                f"{_span(self.indices)}, got {_describe(index)}"
+                f"{_span(self.indices)}, got {describe_value(index)}"
             )
         return self.graphs[int(where[0])]
 
@@ -449,7 +450,9 @@ class GraphSequence:
         """
         where = "GraphSequence.read_json"
         if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
-            raise NodalError(f"{where}: path must be a str or os.PathLike, got {_describe(path)}")
+            raise NodalError(
+                f"{where}: path must be a str or os.PathLike, got {describe_value(path)}"
+            )
         try:
             text = Path(path).read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
@@ -633,7 +636,7 @@ def _checked_indices(where: str, spectrum: Spectrum, indices) -> np.ndarray:
     if isinstance(indices, (str, bytes)) or not isinstance(indices, (Sequence, range, np.ndarray)):
         raise NodalError(
             f"{where}: indices must be a sequence of 1-based eigenfunction indices in "
-            f"1..{spectrum.k}, got {_describe(indices)}"
+            f"1..{spectrum.k}, got {describe_value(indices)}"
         )
     items = list(np.asarray(indices).ravel()) if isinstance(indices, np.ndarray) else indices
     if not items:
@@ -642,7 +645,7 @@ def _checked_indices(where: str, spectrum: Spectrum, indices) -> np.ndarray:
         if not _is_integer(item):
             raise NodalError(
                 f"{where}: indices must be integers (1-based eigenfunction indices), got "
-                f"{_describe(item)} in indices"
+                f"{describe_value(item)} in indices"
             )
         if not 1 <= item <= spectrum.k:
             raise NodalError(
@@ -670,13 +673,6 @@ def _span(indices: np.ndarray) -> str:
     if indices.size and np.array_equal(indices, np.arange(indices[0], indices[0] + indices.size)):
         return f"{int(indices[0])}..{int(indices[-1])}"
     return str(indices.tolist())
-
-
-def _describe(value) -> str:
-    if isinstance(value, np.ndarray):
-        return f"an array of shape {value.shape} and dtype {value.dtype}"
-    text = repr(value)
-    return text if len(text) <= 60 else f"a {type(value).__name__}"
 
 
 # ---------------------------------------------------------------------------------------------

@@ -53,9 +53,9 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components, depth_first_order
 
 from .eigen import Spectrum
-from .errors import NodalError, first_indices
+from .errors import NodalError, describe_value
 from .mesh import Mesh
-from .operators.base import Operator
+from .sources import resolve_function
 
 __all__ = [
     "CourantReport",
@@ -181,12 +181,11 @@ def _make_patches(mesh: Mesh) -> _Patches:
     )
 
 
-# Two memos of derived values, keyed weakly by the mesh or operator they are derived from (a
-# value must not keep its key alive): the patches of a mesh, and the DOF mesh of a P2/P3
-# operator. Both cost more than one function's nodal domains and are the same for all of them;
-# nothing else is kept between calls.
+# A memo keyed weakly by the mesh (a value must not keep its key alive): the patches of a mesh
+# cost more than one function's nodal domains and are the same for all of them (the DOF mesh of
+# a P2/P3 operator is kept likewise by `nodalgraph.sources.pl_mesh`); nothing else is kept
+# between calls.
 _PATCHES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_DOF_MESH: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _patches(mesh: Mesh) -> _Patches:
@@ -230,165 +229,37 @@ class _Function:
     index: int | None
 
 
-def _describe(value) -> str:
-    if isinstance(value, np.ndarray):
-        return f"an array of shape {value.shape} and dtype {value.dtype}"
-    text = repr(value)
-    return text if len(text) <= 60 else f"a {type(value).__name__}"
-
-
-def _eigen_index(where: str, spectrum: Spectrum, index) -> int:
-    if isinstance(index, (bool, np.bool_)) or not isinstance(index, (int, np.integer)):
-        hint = ""
-        if isinstance(index, (np.ndarray, list, tuple)):
-            hint = "; for a function's values pass spectrum.operator with values=..."
-        raise NodalError(
-            f"{where}: index must be an integer (the 1-based eigenfunction index: index=1 is the "
-            f"first eigenvector, the constant on closed meshes), got {_describe(index)}{hint}"
-        )
-    i = int(index)
-    if not 1 <= i <= spectrum.k:
-        raise NodalError(
-            f"{where}: index={i} is outside 1..{spectrum.k} (eigenfunction indices count from 1 "
-            f"as in the paper; the spectrum holds k={spectrum.k} eigenpairs)"
-        )
-    return i
-
-
 def _resolve(where: str, source, index, values) -> _Function:
-    spectrum = None
-    if isinstance(source, Spectrum):
-        if values is not None:
-            raise NodalError(
-                f"{where}: values=... is for an Operator or a Mesh; a Spectrum takes the "
-                f"eigenfunction's index (1..{source.k}); for other values on its DOFs pass "
-                "spectrum.operator with values=..."
-            )
-        spectrum = source
-        index = _eigen_index(where, source, index)
-        operator = source.operator
-        array = np.array(source.eigenvectors[:, index - 1], dtype=np.float64)
-        bad = np.flatnonzero(~np.isfinite(array))
-        if bad.size:
-            raise NodalError(
-                f"{where}: eigenfunction {index} is NaN or infinite at {bad.size} DOFs, e.g. "
-                f"{first_indices(bad)}"
-            )
+    function = resolve_function(where, source, index, values)
+    array = function.values
+    if function.spectrum is not None:
         if not array.any():
-            raise NodalError(f"{where}: eigenfunction {index} is zero at every DOF")
+            raise NodalError(f"{where}: eigenfunction {function.index} is zero at every DOF")
         # An eigenfunction that vanishes on a set of DOFs (odd under a symmetry of the mesh, or
         # living on another component) is computed there as rounding, ~1e-15 of its largest
         # value, with random signs: sliver domains that change with the numbering. Values that
         # small are below any solver's accuracy, and are taken as the zeros they are.
+        array = np.array(array)
         array[np.abs(array) <= EIGENVECTOR_ZERO * np.abs(array).max()] = 0.0
-    elif isinstance(source, (Operator, Mesh)):
-        kind = type(source).__name__
-        if index is not None:
-            raise NodalError(
-                f"{where}: index is the eigenfunction index of a Spectrum; with an {kind} give "
-                "the function by keyword, values=... (one value per DOF), got index="
-                f"{_describe(index)}"
-            )
-        if values is None:
-            raise NodalError(
-                f"{where}: values is missing: with an {kind} give the function by keyword, "
-                "values=... (one value per DOF)"
-            )
-        index = None
-        if isinstance(source, Mesh):
-            array = _as_values(where, values, source.n_vertices, "mesh.n_vertices")
-            operator = None
-        else:
-            operator = source
-            array = _as_values(where, values, operator.n_dofs, "operator.n_dofs")
-    else:
-        raise NodalError(
-            f"{where}: source must be a Spectrum (with index=1..k), an Operator (with values=..., "
-            f"one per DOF) or a Mesh (with values=..., one per vertex), got "
-            f"{type(source).__name__}"
-        )
-    array.setflags(write=False)
-    if operator is None:
-        mesh = pl_mesh = source
-        parent = None
-    else:
-        mesh = operator.mesh
-        if operator.order == 1:
-            if operator.n_dofs != mesh.n_vertices:
-                raise NodalError(
-                    f"{where}: operator {operator.kind!r} has order 1 but {operator.n_dofs} DOFs "
-                    f"for {mesh.n_vertices} vertices; order-1 DOFs must be the vertices"
-                )
-            pl_mesh, parent = mesh, None
-        else:
-            pl_mesh, parent = _dof_mesh(operator)
-    # Dividing by the largest magnitude keeps every crossing and area fraction free of over- and
-    # underflow for any scale of the function; the signs are taken from the values as given.
-    unit = array / np.abs(array).max()
-    return _Function(
-        mesh=mesh,
-        pl_mesh=pl_mesh,
-        parent=parent,
-        values=array,
-        unit=unit,
-        signs=np.sign(array).astype(np.int8),
-        spectrum=spectrum,
-        index=index,
-    )
-
-
-def _dof_mesh(operator: Operator):
-    cached = _DOF_MESH.get(operator)
-    if cached is None:
-        from .refine import dof_mesh
-
-        pl_mesh, parent = dof_mesh(operator)
-        parent = np.array(parent, dtype=np.int64)
-        parent.setflags(write=False)
-        cached = _DOF_MESH[operator] = (pl_mesh, parent)
-    return cached
-
-
-def _as_values(where: str, values, n: int, what: str) -> np.ndarray:
-    message = f"{where}: values must be a real numeric array of shape ({n},) ({what}), got "
-    if sp.issparse(values):
-        raise NodalError(message + f"a sparse {type(values).__name__}; pass values.toarray()")
-    if np.ma.isMaskedArray(values):
-        masked = np.flatnonzero(np.ma.getmaskarray(values))
-        if masked.size:
-            raise NodalError(
-                f"{where}: values is a masked array with {masked.size} masked entries, at "
-                f"{first_indices(masked)}; nodal domains need a value at every DOF: fill them "
-                "(values.filled(...)) or pass a plain array"
-            )
-        values = np.ma.getdata(values)
-    try:
-        array = np.asarray(values)
-    except (TypeError, ValueError):
-        raise NodalError(message + type(values).__name__) from None
-    if np.iscomplexobj(array):
-        raise NodalError(message + "complex values; pass the real part if that is meant")
-    if array.dtype.kind not in "biuf":
-        got = type(values).__name__ if array.ndim == 0 else f"dtype {array.dtype}"
-        raise NodalError(message + got)
-    if array.shape != (n,):
-        raise NodalError(
-            f"{where}: values must have shape ({n},) (one value per DOF, {what}), got "
-            f"shape {array.shape}"
-        )
-    with np.errstate(over="ignore"):  # a long double beyond float64's range becomes inf: refused
-        array = np.array(array, dtype=np.float64)
-    bad = np.flatnonzero(~np.isfinite(array))
-    if bad.size:
-        raise NodalError(
-            f"{where}: values are NaN or infinite at {bad.size} DOFs, e.g. {first_indices(bad)}"
-        )
-    if not array.any():
+        array.setflags(write=False)
+    elif not array.any():
         raise NodalError(
             f"{where}: values are zero at every DOF: the whole surface is its nodal set and it "
             "has no nodal domains; pass a function that is nonzero somewhere"
         )
-    return array
+    # Dividing by the largest magnitude keeps every crossing and area fraction free of over- and
+    # underflow for any scale of the function; the signs are taken from the values as given.
+    unit = array / np.abs(array).max()
+    return _Function(
+        mesh=function.mesh,
+        pl_mesh=function.pl_mesh,
+        parent=function.parent,
+        values=array,
+        unit=unit,
+        signs=np.sign(array).astype(np.int8),
+        spectrum=function.spectrum,
+        index=function.index,
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -936,7 +807,7 @@ class NodalDecomposition:
         """
         if isinstance(face, (bool, np.bool_)) or not isinstance(face, (int, np.integer)):
             raise NodalError(
-                f"domain_at_face: face must be an integer face index, got {_describe(face)}"
+                f"domain_at_face: face must be an integer face index, got {describe_value(face)}"
             )
         if not 0 <= face < self.mesh.n_faces:
             raise NodalError(
@@ -1559,7 +1430,7 @@ def courant_report(spectrum: Spectrum, *, rtol: float = 1e-6) -> CourantReport:
         )
     real = (int, float, np.integer, np.floating)
     if isinstance(rtol, (bool, np.bool_)) or not isinstance(rtol, real):
-        raise NodalError(f"courant_report: rtol must be a number >= 0, got {_describe(rtol)}")
+        raise NodalError(f"courant_report: rtol must be a number >= 0, got {describe_value(rtol)}")
     if not 0 <= float(rtol) < np.inf:
         raise NodalError(f"courant_report: rtol must be a finite number >= 0, got {rtol!r}")
     k = spectrum.k

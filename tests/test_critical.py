@@ -544,7 +544,7 @@ def small():
     [
         ("mesh", np.zeros(5), r"shape \(42,\) .*mesh.n_vertices.* got shape \(5,\)"),
         ("mesh", np.zeros((42, 1)), r"got shape \(42, 1\)"),
-        ("mesh", np.r_[np.zeros(41), np.nan], r"NaN or infinite at 1 entries, e.g. \[41\]"),
+        ("mesh", np.r_[np.zeros(41), np.nan], r"NaN or infinite at 1 DOFs, e.g. \[41\]"),
         ("mesh", np.r_[np.inf, np.zeros(41)], r"NaN or infinite .* \[0\]"),
         ("mesh", np.full(42, "a"), "real numeric array .* got dtype <U1"),
         ("mesh", None, "values is missing: with a Mesh give the function's values"),
@@ -560,8 +560,8 @@ def small():
         ("spectrum", True, "must be an integer .* got True"),
         ("spectrum", 2.0, "must be an integer .* got 2.0"),
         ("spectrum", np.zeros(42), "must be an integer .* pass spectrum.operator"),
-        ("triangles", np.zeros(42), "source must be a Mesh .* got ndarray"),
-        ("path", np.zeros(42), "source must be a Mesh .* got PosixPath"),
+        ("triangles", np.zeros(42), "source must be a Spectrum .* got ndarray"),
+        ("path", np.zeros(42), "source must be a Spectrum .* got PosixPath"),
     ],
 )
 def test_bad_input_is_one_nodal_error(small, which, second, match):
