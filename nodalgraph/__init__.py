@@ -12,11 +12,15 @@ from .composition import cut_ratio, protrusion_composition
 from .critical import CriticalCounts, CriticalPoints, critical_counts, critical_points
 from .descriptors import (
     DESCRIPTOR_KINDS,
+    DISTANCE_ARRAYS,
+    DISTANCE_METRICS,
     Descriptor,
     DescriptorError,
     describe,
     descriptor_distance,
     descriptor_distances,
+    distance_features,
+    feature_distances,
 )
 from .eigen import Spectrum, eigensolve
 from .errors import (
@@ -84,11 +88,15 @@ __version__ = "0.1.0"
 
 __all__ = [
     "DESCRIPTOR_KINDS",
+    "DISTANCE_ARRAYS",
+    "DISTANCE_METRICS",
     "Descriptor",
     "DescriptorError",
     "describe",
     "descriptor_distance",
     "descriptor_distances",
+    "distance_features",
+    "feature_distances",
     "CleanReport",
     "CourantReport",
     "CriticalCounts",

@@ -59,11 +59,15 @@ from .perturb import simplify
 
 __all__ = [
     "DESCRIPTOR_KINDS",
+    "DISTANCE_ARRAYS",
+    "DISTANCE_METRICS",
     "Descriptor",
     "DescriptorError",
     "describe",
     "descriptor_distance",
     "descriptor_distances",
+    "distance_features",
+    "feature_distances",
 ]
 
 
@@ -946,9 +950,8 @@ def descriptor_distances(descriptors, others=None) -> np.ndarray:
 
 def _distance_matrix(rows: list, columns: list) -> np.ndarray:
     """The distances of checked, comparable descriptors: the one implementation of each kind's
-    distance, for one pair and for whole collections alike."""
-    import scipy.spatial.distance
-
+    distance (`distance_features` and `feature_distances`), for one pair and for whole
+    collections alike."""
     kind = rows[0].kind
     if kind == "fusion":
         weights = rows[0].parameters["weights"]
@@ -958,26 +961,160 @@ def _distance_matrix(rows: list, columns: list) -> np.ndarray:
             / REFERENCE_MEDIANS[rows[0].members[m].kind]
             for m, weight in enumerate(weights)
         )
-    name = {"shape_dna": "values", "hks": "histograms", "wks": "histograms"}.get(kind, "bands")
-    first = np.stack([d.arrays[name].ravel() for d in rows])
-    second = np.stack([d.arrays[name].ravel() for d in columns])
-    if kind == "shape_dna":
-        return scipy.spatial.distance.cdist(first, second, "euclidean")
+    name, parameters = DISTANCE_ARRAYS[kind], rows[0].parameters
+    first = distance_features(kind, parameters, np.stack([d.arrays[name].ravel() for d in rows]))
+    second = distance_features(
+        kind, parameters, np.stack([d.arrays[name].ravel() for d in columns])
+    )
+    return feature_distances(kind, first, second)
+
+
+#: The array of a descriptor each kind's distance reads (``fusion`` reads its members').
+DISTANCE_ARRAYS = MappingProxyType(
+    {
+        "shape_dna": "values",
+        "hks": "histograms",
+        "wks": "histograms",
+        "nodal_counts": "bands",
+        "critical_counts": "bands",
+        "nodal_graph": "bands",
+    }
+)
+
+#: The metric each kind's distance is over its `distance_features`: ``"euclidean"``,
+#: ``"cityblock"`` (L1) or ``"chi_squared"`` (``0.5 * sum (x - y)**2 / (x + y)``, terms with
+#: ``x + y = 0`` left out).
+DISTANCE_METRICS = MappingProxyType(
+    {
+        "shape_dna": "euclidean",
+        "hks": "chi_squared",
+        "wks": "chi_squared",
+        "nodal_counts": "cityblock",
+        "critical_counts": "cityblock",
+        "nodal_graph": "cityblock",
+    }
+)
+
+
+def distance_features(kind: str, parameters: Mapping, stacked) -> np.ndarray:
+    """Descriptors of one kind as the rows of one matrix, in the units its distance reads.
+
+    Row ``i`` of the result is descriptor ``i``'s array `DISTANCE_ARRAYS` ``[kind]``, flattened
+    and scaled so that the kind's distance is plain `DISTANCE_METRICS` ``[kind]`` between rows:
+    ``nodal_graph`` divided by `GRAPH_STATISTIC_SCALES`, ``hks`` and ``wks`` by the number of
+    times or energies (the chi-squared distance is averaged over them, and is homogeneous of
+    degree one), the others unchanged. A retrieval index computes these once for a whole
+    collection and compares each query with `feature_distances`: the distances are those of
+    `descriptor_distances`, which is made of the same two functions.
+
+    Parameters
+    ----------
+    kind : str
+        One of `DESCRIPTOR_KINDS` but ``fusion`` (whose members are separate kinds).
+    parameters : Mapping
+        The descriptors' `Descriptor.parameters` (the array shapes follow from them).
+    stacked : array_like, shape (n, size)
+        Row ``i``: ``descriptors[i].arrays[DISTANCE_ARRAYS[kind]].ravel()``.
+
+    Returns
+    -------
+    ndarray of float64, shape (n, size)
+        A new array.
+
+    Raises
+    ------
+    DescriptorError
+        An unknown kind, parameters that are not the kind's, or `stacked` not a finite numeric
+        matrix of the size the parameters make.
+    """
+    where = "distance_features"
+    if not isinstance(kind, str) or kind not in DISTANCE_ARRAYS:
+        raise DescriptorError(
+            f"{where}: kind must be one of {', '.join(DISTANCE_ARRAYS)} (a fusion's members "
+            f"are separate kinds), got {kind!r}"
+        )
+    if not isinstance(parameters, Mapping):
+        raise DescriptorError(f"{where}: parameters must be a Descriptor's parameters mapping")
+    given = {key: value for key, value in parameters.items() if key not in MESH_DEFAULTS}
+    shape = _shapes(kind, _kind_parameters(where, kind, given))[DISTANCE_ARRAYS[kind]]
+    matrix = _finite_matrix(where, "stacked", stacked)
+    if matrix.shape[1] != math.prod(shape):
+        raise DescriptorError(
+            f"{where}: stacked has {matrix.shape[1]} columns; {kind!r} descriptors of these "
+            f"parameters have {math.prod(shape)} ({DISTANCE_ARRAYS[kind]!r} of shape {shape})"
+        )
     if kind == "nodal_graph":
         scales = np.array([GRAPH_STATISTIC_SCALES[s] for s in GRAPH_STATISTICS])
-        bands = rows[0].arrays["bands"].shape[0]
-        units = np.tile(scales, bands)
-        return scipy.spatial.distance.cdist(first / units, second / units, "cityblock")
-    if kind in ("nodal_counts", "critical_counts"):
-        return scipy.spatial.distance.cdist(first, second, "cityblock")
-    n_rows = rows[0].arrays["histograms"].shape[0]
-    out = np.empty((len(rows), len(columns)))
+        return matrix / np.tile(scales, shape[0])
+    if kind in ("hks", "wks"):
+        return matrix / shape[0]
+    return matrix.copy()
+
+
+def feature_distances(kind: str, first, second) -> np.ndarray:
+    """The distances of `kind` between the rows of two `distance_features` matrices.
+
+    Euclidean and L1 with `scipy.spatial.distance.cdist`; chi-squared one row of `first` at a
+    time, vectorised over `second`.
+
+    Parameters
+    ----------
+    kind : str
+        As for `distance_features`.
+    first : array_like, shape (n, size)
+    second : array_like, shape (m, size)
+
+    Returns
+    -------
+    ndarray of float64, shape (n, m)
+
+    Raises
+    ------
+    DescriptorError
+        An unknown kind, or matrices that are not finite, numeric, two-dimensional and of one
+        width.
+    """
+    import scipy.spatial.distance
+
+    where = "feature_distances"
+    if not isinstance(kind, str) or kind not in DISTANCE_METRICS:
+        raise DescriptorError(
+            f"{where}: kind must be one of {', '.join(DISTANCE_METRICS)}, got {kind!r}"
+        )
+    first = _finite_matrix(where, "first", first)
+    second = _finite_matrix(where, "second", second)
+    if first.shape[1] != second.shape[1]:
+        raise DescriptorError(
+            f"{where}: first has {first.shape[1]} columns and second {second.shape[1]}; "
+            "compare features of one kind and parameters"
+        )
+    metric = DISTANCE_METRICS[kind]
+    if metric != "chi_squared":
+        return scipy.spatial.distance.cdist(first, second, metric)
+    out = np.empty((len(first), len(second)))
     for i, row in enumerate(first):
         total = row + second
         difference = (row - second) ** 2
         ratio = np.divide(difference, total, out=np.zeros_like(total), where=total > 0)
-        out[i] = 0.5 * ratio.sum(axis=1) / n_rows
+        out[i] = 0.5 * ratio.sum(axis=1)
     return out
+
+
+def _finite_matrix(where: str, name: str, value) -> np.ndarray:
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.ndim == 2:
+        matrix = value
+    else:
+        try:
+            matrix = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError, OverflowError):
+            raise DescriptorError(f"{where}: {name} must be a numeric matrix") from None
+        if matrix.ndim != 2 or np.asarray(value).dtype == bool:
+            raise DescriptorError(
+                f"{where}: {name} must be a numeric matrix (n, size), got shape {matrix.shape}"
+            )
+    if not np.isfinite(matrix).all():
+        raise DescriptorError(f"{where}: {name} holds NaN or infinite values")
+    return matrix
 
 
 def _same_kind(where: str, name: str, descriptors) -> list:

@@ -6,6 +6,10 @@ Modules
 index
     `build_index` describes a folder or a ``labels.csv`` of meshes into one SQLite file
     (incremental, resumable, parallel); `Index` reads its models, labels and descriptors.
+query
+    `Searcher` holds one descriptor kind of an index in memory and answers nearest-neighbour
+    queries (by model id, mesh file, mesh or descriptor; exact, or approximate with faiss);
+    `query` is the one-shot form; results are `QueryResult` values (table, JSON).
 metrics
     The Princeton Shape Benchmark measures of a distance matrix against class labels
     (`retrieval_measures`).
@@ -46,11 +50,13 @@ from .metrics import (
     retrieval_measures,
 )
 from .plots import plot_distance_matrix, plot_precision_recall
+from .query import Hit, QueryResult, Searcher, query
 from .report import render_thumbnail, write_html_report
 
 __all__ = [
     "Evaluation",
     "Failure",
+    "Hit",
     "Index",
     "IndexInfo",
     "IndexSummary",
@@ -59,13 +65,16 @@ __all__ = [
     "RECALL_LEVELS",
     "Measures",
     "QueryMeasures",
+    "QueryResult",
     "RetrievalError",
     "RetrievalMeasures",
+    "Searcher",
     "build_index",
     "evaluate",
     "mesh_files",
     "plot_distance_matrix",
     "plot_precision_recall",
+    "query",
     "render_thumbnail",
     "retrieval_measures",
     "write_html_report",

@@ -1464,6 +1464,16 @@ class Index:
             )
         return chosen[0]
 
+    def parameter_set(self, kind: str, parameters: Mapping | None = None) -> ParameterSet:
+        """The parameter set of `kind` that `descriptors` and `matrix` read for `parameters`.
+
+        Raises
+        ------
+        RetrievalError
+            As `descriptors`: an unknown kind, or parameters matching no set or several.
+        """
+        return self._choose(kind, parameters)[1]
+
     def descriptors(self, kind: str, parameters: Mapping | None = None):
         """Every stored descriptor of one kind and parameter set, in model-id order.
 

@@ -9,7 +9,12 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import nodalgraph as ng
-from nodalgraph.descriptors import FUSION_KINDS, REFERENCE_MEDIANS
+from nodalgraph.descriptors import (
+    FUSION_KINDS,
+    GRAPH_STATISTIC_SCALES,
+    GRAPH_STATISTICS,
+    REFERENCE_MEDIANS,
+)
 from tests.conftest import shared_path
 
 KINDS = [kind for kind in ng.DESCRIPTOR_KINDS if kind != "fusion"]
@@ -336,6 +341,57 @@ def test_pairwise_distances_are_the_pairwise_function(blob_spectrum, sphere_pair
     np.testing.assert_allclose(
         ng.descriptor_distances(fused)[0, 1], ng.descriptor_distance(*fused), rtol=1e-12
     )
+
+
+def test_distance_features_give_each_kinds_distance_by_its_formula(blob_spectrum, sphere_pair):
+    spectra = [blob_spectrum, *sphere_pair]
+    for kind in KINDS:
+        described = [
+            ng.describe(s, kind, **SMALL[kind], n_times=3)
+            if kind == "hks"
+            else ng.describe(s, kind, **SMALL[kind])
+            for s in spectra
+        ]
+        name, parameters = ng.DISTANCE_ARRAYS[kind], described[0].parameters
+        arrays = np.stack([d.arrays[name] for d in described])
+        features = ng.distance_features(kind, parameters, arrays.reshape(len(arrays), -1))
+        distances = ng.feature_distances(kind, features[:1], features)
+        # The formulas of descriptor_distance's docstring, written out pair by pair.
+        first, rest = arrays[0], arrays
+        if kind == "shape_dna":
+            expected = np.sqrt(((first - rest) ** 2).sum(axis=1))
+        elif kind == "nodal_graph":
+            scales = np.array([GRAPH_STATISTIC_SCALES[s] for s in GRAPH_STATISTICS])
+            expected = (np.abs(first - rest) / scales).sum(axis=(1, 2))
+        elif kind in ("nodal_counts", "critical_counts"):
+            expected = np.abs(first - rest).sum(axis=1)
+        else:
+            total = first + rest
+            terms = np.divide((first - rest) ** 2, total, out=np.zeros_like(total), where=total > 0)
+            expected = 0.5 * terms.sum(axis=(1, 2)) / first.shape[0]
+        assert ng.DISTANCE_METRICS[kind] in ("euclidean", "cityblock", "chi_squared")
+        np.testing.assert_allclose(distances[0], expected, rtol=1e-12, atol=1e-300)
+        # descriptor_distances is made of these two functions: equal to the bit.
+        assert np.array_equal(distances, ng.descriptor_distances(described[:1], described))
+
+
+def test_distance_features_refuse_bad_input(blob_spectrum):
+    descriptor = ng.describe(blob_spectrum, "shape_dna", n_eigenvalues=10)
+    values = descriptor.arrays["values"][None]
+    with pytest.raises(ng.DescriptorError, match="kind must be one of"):
+        ng.distance_features("fusion", descriptor.parameters, values)
+    with pytest.raises(ng.DescriptorError, match="stacked has 10 columns.*have 12"):
+        ng.distance_features("shape_dna", {"n_eigenvalues": 12}, values)
+    with pytest.raises(ng.DescriptorError, match="unknown parameter"):
+        ng.distance_features("shape_dna", {"bands": 12}, values)
+    with pytest.raises(ng.DescriptorError, match="NaN or infinite"):
+        ng.distance_features("shape_dna", descriptor.parameters, values * np.nan)
+    with pytest.raises(ng.DescriptorError, match="numeric matrix"):
+        ng.distance_features("shape_dna", descriptor.parameters, values[0])
+    with pytest.raises(ng.DescriptorError, match="first has 10 columns and second 9"):
+        ng.feature_distances("shape_dna", values, values[:, :9])
+    with pytest.raises(ng.DescriptorError, match="numeric matrix"):
+        ng.feature_distances("hks", [["a"]], values)
 
 
 def test_pairwise_distances_refuse_mixed_lists(blob_spectrum):
