@@ -45,6 +45,15 @@ building one index wait for each other's transactions (the busy timeout) and ski
 other has committed; if the wait is too long they stop with a `RetrievalError`, never with a
 half-written row. Worker processes (``jobs > 1``) only describe; they exit when the process that
 started them is killed.
+
+On a Dask cluster
+-----------------
+Given a scheduler (``build_index(..., scheduler="tcp://HOST:8786")``), the cluster's workers
+describe the files instead of local processes: each task is the function a local worker runs,
+sent with the file's bytes (the workers need nodalgraph, not the files), and this process still
+registers, skips and writes exactly as above, so the file is the same to the bit. ``dask
+scheduler`` starts a scheduler, ``dask worker tcp://HOST:8786 --nthreads 1 --nworkers N`` its
+workers (one thread each: describing a mesh is one core's work).
 """
 
 from __future__ import annotations
@@ -57,10 +66,11 @@ import multiprocessing
 import os
 import sqlite3
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Iterable, Mapping
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -594,25 +604,52 @@ def _describe_one(mesh, kind, parameters):
         return error
 
 
-def _describe_file(file: str, sha256: str, requests) -> dict:
-    """Load `file` and describe it: the worker's task. Returns plain data (picklable)."""
-    outcome = {"sha256": sha256, "n_vertices": None, "n_faces": None, "results": {}}
-    try:
-        if _sha256(Path(file)) != sha256:
-            raise RetrievalError(f"{file}: the file changed during the run; run it again")
-        mesh = ng.load_mesh(file)
-    except Exception as error:  # a broken file is recorded, the run goes on
-        outcome["results"] = {
-            set_id: ("failure", type(error).__name__, str(error)) for set_id, _, _ in requests
-        }
-        return outcome
-    outcome["n_vertices"], outcome["n_faces"] = int(mesh.n_vertices), int(mesh.n_faces)
-    for set_id, made in _describe_requests(mesh, requests).items():
-        if isinstance(made, BaseException):
-            outcome["results"][set_id] = ("failure", type(made).__name__, str(made))
-        else:
-            outcome["results"][set_id] = ("descriptor", *_encode(made))
+def _describe_file(file: str, sha256: str, requests, data: bytes | None = None) -> dict:
+    """Load `file` and describe it: the task of a worker process or a Dask worker. Returns plain
+    data (picklable).
+
+    A Dask worker may not see the file: it is given the file's bytes, `data`, checks them
+    against `sha256` and reads a private copy under the same name (the suffix gives the format);
+    messages name `file`, so that a failure is recorded as a local run records it.
+    """
+    outcome = {
+        "sha256": sha256,
+        "version": ng.__version__,
+        "n_vertices": None,
+        "n_faces": None,
+        "results": {},
+    }
+    with _readable(file, data) as readable:
+
+        def failure(error):
+            return ("failure", type(error).__name__, str(error).replace(readable, file))
+
+        try:
+            if _sha256(Path(readable)) != sha256:
+                raise RetrievalError(f"{file}: the file changed during the run; run it again")
+            mesh = ng.load_mesh(readable)
+        except Exception as error:  # a broken file is recorded, the run goes on
+            outcome["results"] = {set_id: failure(error) for set_id, _, _ in requests}
+            return outcome
+        outcome["n_vertices"], outcome["n_faces"] = int(mesh.n_vertices), int(mesh.n_faces)
+        for set_id, made in _describe_requests(mesh, requests).items():
+            if isinstance(made, BaseException):
+                outcome["results"][set_id] = failure(made)
+            else:
+                outcome["results"][set_id] = ("descriptor", *_encode(made))
     return outcome
+
+
+@contextmanager
+def _readable(file: str, data: bytes | None):
+    """The path to read `file` from: itself, or a private copy of its bytes `data`."""
+    if data is None:
+        yield file
+        return
+    with tempfile.TemporaryDirectory(prefix="nodalgraph-index-") as folder:
+        copy = Path(folder) / Path(file).name
+        copy.write_bytes(data)
+        yield str(copy)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -871,6 +908,7 @@ def build_index(
     retry_failures: bool = False,
     progress: bool | None = None,
     timeout: float = BUSY_TIMEOUT,
+    scheduler=None,
 ) -> IndexSummary:
     """Describe every mesh of `source` and store the descriptors in the index file `path`.
 
@@ -896,7 +934,8 @@ def build_index(
         Worker processes describing meshes (1: in this process). Only this process writes
         the file. The workers are spawned (`multiprocessing`'s "spawn" start method, the same
         on every platform), so a script calling this with ``jobs > 1`` needs the usual ``if
-        __name__ == "__main__":`` guard.
+        __name__ == "__main__":`` guard. With a `scheduler` the cluster's workers describe, and
+        `jobs` must stay 1 (start more Dask workers for more parallelism).
     max_vertices : int or None
         Simplify meshes above this many vertices before describing them (`nodalgraph.describe`),
         for every kind that does not set its own; `describe`'s default by default, None never.
@@ -911,6 +950,21 @@ def build_index(
         error is a terminal.
     timeout : float
         Seconds to wait for another process writing the same index before giving up.
+    scheduler : str, distributed.Client or None
+        Describe the meshes on a Dask cluster (`dask.distributed`, the ``cluster`` extra:
+        ``pip install "nodalgraph[cluster]"``) instead of this machine: the address of its
+        scheduler, e.g. ``"tcp://HOST:8786"`` (started with ``dask scheduler``; workers with
+        ``dask worker tcp://HOST:8786 --nthreads 1``), or a `distributed.Client` already
+        connected (a `distributed.LocalCluster`'s, say), which is left open. None (default):
+        this machine, as `jobs` says. Each task carries the file's bytes, so the workers need
+        no shared file system, only nodalgraph of this version (a worker running another
+        version is refused: its descriptors would differ). The workers run the very function
+        the local processes run, so the index is the one a local run makes, to the bit. At most
+        twice as many tasks as the cluster has threads are out at a time, and this process
+        alone writes the file, each model in its own transaction: a lost scheduler or worker
+        stops the run with a `RetrievalError` and loses only the models in flight; run again
+        to resume. The connection waits for the scheduler as long as Dask's
+        ``distributed.comm.timeouts.connect`` says (30 s by default).
 
     Returns
     -------
@@ -922,7 +976,9 @@ def build_index(
     RetrievalError
         A source that is neither a folder nor a CSV with the needed columns, a listed file that
         does not exist or cannot be read, unknown kinds, parameters that `nodalgraph.describe`
-        refuses (at the first model, before anything is written), bad `jobs`, an index file
+        refuses (at the first model, before anything is written), bad `jobs` or `scheduler`, a
+        scheduler that cannot be reached (before anything is written) or is lost during the run,
+        a Dask worker that died or runs another nodalgraph version, an index file
         that is not a nodalgraph index of this schema, an index locked by another process for
         longer than `timeout`. A mesh that cannot be loaded or described is not an error: it
         is recorded (`Index.failures`) and the run goes on.
@@ -941,10 +997,21 @@ def build_index(
     if progress is not None and not isinstance(progress, bool):
         raise RetrievalError(f"progress: expected None, True or False, got {progress!r}")
     timeout = _check_timeout(timeout)
+    if scheduler is not None and jobs != 1:
+        raise RetrievalError(
+            f"jobs: {jobs!r} with a scheduler: the Dask workers describe the meshes, so leave "
+            "jobs at 1 and start more workers (dask worker ... --nworkers N) for more at once"
+        )
     requests = _requests(kinds, max_vertices)
     root, entries = _read_source(source)
     hashes = [_sha256(entry.file) for entry in entries]
-    store = _Store(path, create=True, timeout=timeout)
+    client, own_client = _dask_client(scheduler)
+    try:
+        store = _Store(path, create=True, timeout=timeout)
+    except BaseException:
+        if own_client:
+            client.close()
+        raise
     try:
         set_ids, removed = _register(store, root, entries, hashes, requests, prune)
         counts = _describe_all(
@@ -953,6 +1020,7 @@ def build_index(
             hashes,
             set_ids,
             jobs=jobs,
+            client=client,
             retry_failures=retry_failures,
             progress=sys.stderr.isatty() if progress is None else bool(progress),
         )
@@ -966,6 +1034,8 @@ def build_index(
         raise RetrievalError(str(refused)) from None
     finally:
         store.close()
+        if own_client:
+            client.close()
     computed, failed, failures = counts
     return IndexSummary(
         path=path,
@@ -1040,7 +1110,9 @@ def _register(store: _Store, root, entries, hashes, requests, prune) -> tuple[di
     return set_ids, removed
 
 
-def _describe_all(store: _Store, entries, hashes, set_ids, *, jobs, retry_failures, progress):
+def _describe_all(
+    store: _Store, entries, hashes, set_ids, *, jobs, client, retry_failures, progress
+):
     """Describe every file content with a missing descriptor; returns (computed, failed,
     failures) counted in models."""
     version = ng.__version__
@@ -1087,6 +1159,12 @@ def _describe_all(store: _Store, entries, hashes, set_ids, *, jobs, retry_failur
 
     def record(outcome):
         sha256 = outcome["sha256"]
+        if outcome["version"] != version:
+            raise RetrievalError(
+                f"index: {str(models_of[sha256][0].file)!r} was described by nodalgraph "
+                f"{outcome['version']}, this process runs {version}: install nodalgraph "
+                f"{version} on the Dask workers; what was committed is kept"
+            )
         for set_id, result in outcome["results"].items():
             # describe checks its parameters before it looks at the mesh: a DescriptorError
             # is the call's, not the model's, and would fail every model alike.
@@ -1106,7 +1184,9 @@ def _describe_all(store: _Store, entries, hashes, set_ids, *, jobs, retry_failur
         bar.update()
 
     try:
-        if jobs == 1:
+        if client is not None:
+            _run_dask(tasks(), record, client)
+        elif jobs == 1:
             for task in tasks():
                 record(_describe_file(*task))
         else:
@@ -1165,6 +1245,124 @@ def _run_pool(tasks, record, jobs: int) -> None:
         executor.shutdown(wait=False, cancel_futures=True)
         raise
     executor.shutdown()
+
+
+def _dask_client(scheduler):
+    """(client, whether this run made it and closes it) for `scheduler`; (None, False) for
+    None. The `distributed` package is imported only here, when a cluster is asked for."""
+    if scheduler is None:
+        return None, False
+    try:
+        import distributed
+    except ImportError:
+        raise RetrievalError(
+            "scheduler: running on a Dask cluster needs the distributed package: pip install "
+            '"nodalgraph[cluster]"'
+        ) from None
+    if isinstance(scheduler, distributed.Client):
+        if scheduler.asynchronous or scheduler.status != "running":
+            raise RetrievalError(
+                "scheduler: the distributed.Client given is "
+                f"{'asynchronous' if scheduler.asynchronous else scheduler.status}; give a "
+                "running, synchronous client or the scheduler's address"
+            )
+        return scheduler, False
+    if not isinstance(scheduler, str):
+        raise RetrievalError(
+            "scheduler: expected None, a Dask scheduler address 'tcp://HOST:PORT' or a "
+            f"distributed.Client, got {type(scheduler).__name__}"
+        )
+    problem = None
+    try:
+        client = distributed.Client(scheduler, set_as_default=False)
+    except ValueError as error:  # a malformed address
+        problem = f"{scheduler!r} is not a scheduler address ({error}): give tcp://HOST:PORT"
+    except OSError as error:  # refused, or no answer within the connect timeout
+        problem = (
+            f"cannot reach the Dask scheduler at {scheduler} ({error}): start one with "
+            f"`dask scheduler` and workers with `dask worker {scheduler} --nthreads 1`"
+        )
+    # Raised outside the handler, so that the failed client is not kept alive by the
+    # exception's context (its finaliser would then try to reach the scheduler again).
+    if problem is not None:
+        raise RetrievalError(f"scheduler: {problem}")
+    return client, True
+
+
+def _run_dask(tasks, record, client) -> None:
+    """Run the tasks on the Dask cluster of `client`, each with its file's bytes, at most twice
+    as many at a time as the cluster has threads (so that an interruption loses little and a
+    concurrent writer's work is seen before submitting), recording each result in this
+    process."""
+    import distributed
+
+    address = client.scheduler.address
+    resume = "what was committed is kept, run again to resume"
+    completed = distributed.as_completed(loop=client.loop)
+    running: dict = {}
+
+    def lost(error, doing: str) -> RetrievalError:
+        detail = (str(error).splitlines() or [""])[0]
+        return RetrievalError(
+            f"index: lost the Dask scheduler at {address} while {doing} "
+            f"({type(error).__name__}: {detail}); start it and its workers again (dask "
+            f"scheduler, dask worker {address}), {resume}"
+        )
+
+    def fill():
+        try:
+            limit = 2 * max(1, sum(client.nthreads().values()))
+        except Exception as error:  # a closed or lost connection, whatever distributed raises
+            raise lost(error, "asking for its workers") from None
+        while len(running) < limit:
+            task = next(tasks, None)
+            if task is None:
+                return
+            try:
+                data = Path(task[0]).read_bytes()
+            except OSError:  # unreadable here: recorded here, as a local run records it
+                record(_describe_file(*task))
+                continue
+            try:
+                future = client.submit(_describe_file, *task, data, pure=False)
+            except Exception as error:  # a closed or lost connection
+                raise lost(error, f"sending {task[0]!r}") from None
+            running[future] = task
+            completed.add(future)
+
+    try:
+        fill()
+        for future in completed:
+            task = running.pop(future)
+            try:
+                outcome = future.result()
+            except distributed.KilledWorker:
+                raise RetrievalError(
+                    f"index: Dask workers of {address} died while describing {task[0]!r}: out "
+                    f"of memory (give them more, or use max_vertices), or killed; {resume}"
+                ) from None
+            except (OSError, TimeoutError, CancelledError) as error:
+                raise lost(error, f"describing {task[0]!r}") from None
+            except Exception as error:  # the task itself never raises: the worker could not run it
+                raise RetrievalError(
+                    f"index: a Dask worker of {address} could not describe {task[0]!r} "
+                    f"({type(error).__name__}: {error}): the workers need nodalgraph "
+                    f"{ng.__version__} installed; {resume}"
+                ) from None
+            record(outcome)
+            fill()
+    except BaseException:
+        _cancel(client, running)
+        raise
+
+
+def _cancel(client, futures) -> None:
+    """Cancel the tasks still out, if the scheduler can still be told (else it drops them with
+    this client's connection)."""
+    try:
+        client.cancel(list(futures))
+    except Exception:  # the connection is gone: nothing left to cancel
+        pass
 
 
 #: Seconds between a worker's checks that the process that started it is still alive.
