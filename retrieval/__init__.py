@@ -26,6 +26,9 @@ output
     with `RetrievalError`).
 errors
     `RetrievalError`, raised for every bad input of the package.
+cli
+    The command line ``nodalgraph-retrieval`` (``python -m retrieval``): ``index``,
+    ``evaluate``, ``info``, ``demo``.
 """
 
 from __future__ import annotations

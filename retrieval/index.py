@@ -299,6 +299,29 @@ class IndexInfo:
             )
         return "\n".join(lines)
 
+    def to_dict(self) -> dict:
+        """Every attribute as plain JSON values (paths as strings, a dict per parameter set)."""
+        return {
+            "path": str(self.path),
+            "schema_version": self.schema_version,
+            "library_version": self.library_version,
+            "root": str(self.root),
+            "n_models": self.n_models,
+            "classes": dict(self.classes),
+            "n_failures": self.n_failures,
+            "parameter_sets": [
+                {
+                    "kind": item.kind,
+                    "requested": dict(item.requested),
+                    "parameters": None if item.parameters is None else dict(item.parameters),
+                    "active": item.active,
+                    "n_descriptors": item.n_descriptors,
+                    "n_failures": item.n_failures,
+                }
+                for item in self.parameter_sets
+            ],
+        }
+
 
 @dataclass(frozen=True)
 class IndexSummary:
