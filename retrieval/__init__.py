@@ -27,7 +27,7 @@ output
 errors
     `RetrievalError`, raised for every bad input of the package.
 cli
-    The command line ``nodalgraph-retrieval`` (``python -m retrieval``): ``index``,
+    The command line ``nodalgraph-retrieval`` (``python -m retrieval``): ``index``, ``query``,
     ``evaluate``, ``info``, ``demo``.
 """
 

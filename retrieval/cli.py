@@ -4,7 +4,11 @@ One command with five subcommands, each with ``--help``:
 
 ``index SOURCE INDEX``
     `retrieval.build_index` of a folder of meshes or of a ``labels.csv`` into the SQLite file
-    INDEX; prints the summary (computed, skipped, failed, removed, time) and the failures.
+    INDEX (in worker processes, ``--jobs``, or on a Dask cluster, ``--scheduler``); prints the
+    summary (computed, skipped, failed, removed, time) and the failures.
+``query INDEX (MESH_FILE | --id N)``
+    `retrieval.query`: the nearest models by one kind or by a fusion made at query time, exact or
+    approximate, as a table or JSON.
 ``evaluate INDEX``
     The distance matrix of every kind asked (default: every kind the index holds) from the
     stored descriptors, `retrieval.evaluate`: the table on standard output, and on request JSON,
@@ -50,6 +54,7 @@ from .evaluate import Evaluation, evaluate
 from .index import BUSY_TIMEOUT, Failure, Index, Model, build_index
 from .output import output_path
 from .plots import plot_distance_matrix, plot_precision_recall
+from .query import query
 from .report import write_html_report
 
 __all__ = ["PROG", "main"]
@@ -118,6 +123,11 @@ def _output_file(*suffixes: str):
     return parse
 
 
+def _json_target(text: str) -> Path | str:
+    """``--json PATH|-``: a JSON file to write, or ``-`` for standard output."""
+    return "-" if text == "-" else _output_file(".json")(text)
+
+
 def _unique(kinds: list[str] | None) -> tuple[str, ...] | None:
     return None if kinds is None else tuple(dict.fromkeys(kinds))
 
@@ -140,6 +150,7 @@ def _parser() -> Parser:
         dest="command", required=True, metavar="COMMAND", parser_class=Parser
     )
     _index_parser(commands)
+    _query_parser(commands)
     _evaluate_parser(commands)
     _info_parser(commands)
     _demo_parser(commands)
@@ -209,7 +220,79 @@ def _index_parser(commands) -> None:
         metavar="S",
         help=f"seconds to wait for another process writing INDEX ({BUSY_TIMEOUT:g})",
     )
+    parser.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="describe on the Dask cluster of this scheduler (started with 'dask scheduler', "
+        "workers with 'dask worker ADDRESS'); leave --jobs at 1",
+    )
     parser.set_defaults(run=_run_index)
+
+
+def _weight(text: str) -> tuple[str, float]:
+    """``--fuse KIND=WEIGHT``: a kind other than fusion and a finite positive weight."""
+    kind, equals, weight = text.partition("=")
+    kinds = [name for name in ng.DESCRIPTOR_KINDS if name != "fusion"]
+    if not equals or kind not in kinds:
+        raise argparse.ArgumentTypeError(
+            f"expected KIND=WEIGHT with KIND among {', '.join(kinds)}, got {text!r}"
+        )
+    try:
+        value = float(weight)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"the weight of {kind} must be a number > 0, got {text!r}")
+    return kind, value
+
+
+def _query_parser(commands) -> None:
+    parser = commands.add_parser(
+        "query",
+        help="the models of an index nearest to a mesh file or to one of its models",
+        description=(
+            "The K models of INDEX nearest to MESH_FILE (described on the fly exactly as the "
+            "index's last run described its meshes) or to the model --id N (its stored "
+            "descriptor; the model itself is left out), by one descriptor kind or by a fusion of "
+            "kinds made now (--fuse), nearest first: a table, or JSON."
+        ),
+    )
+    parser.add_argument("index", metavar="INDEX", type=_existing_file, help="the index file")
+    parser.add_argument(
+        "mesh", metavar="MESH_FILE", nargs="?", type=_existing_file, help="a mesh file to query"
+    )
+    parser.add_argument("--id", type=int_at_least(0), metavar="N", help="query by model id")
+    choice = parser.add_mutually_exclusive_group()
+    choice.add_argument(
+        "--kind",
+        choices=ng.DESCRIPTOR_KINDS,
+        metavar="KIND",
+        help="the descriptor kind (default: fusion, or the index's only kind)",
+    )
+    choice.add_argument(
+        "--fuse",
+        nargs="+",
+        type=_weight,
+        metavar="KIND=WEIGHT",
+        help="a fusion of kinds the index holds: the sum of each kind's distance over its "
+        "reference median, times its weight",
+    )
+    parser.add_argument(
+        "-k", "--k", type=int_at_least(1), default=10, metavar="K", help="models returned (10)"
+    )
+    parser.add_argument(
+        "--json",
+        type=_json_target,
+        metavar="PATH|-",
+        help="write the result as JSON to PATH, or to standard output instead of the table (-)",
+    )
+    parser.add_argument(
+        "--approximate",
+        action="store_true",
+        help="search an HNSW graph of the index (faiss; built beside the index on first use) "
+        "and re-rank its candidates exactly",
+    )
+    parser.set_defaults(run=_run_query)
 
 
 def _report_options(parser) -> None:
@@ -355,6 +438,7 @@ def _run_index(args) -> int:
         retry_failures=args.retry_failures,
         progress=args.progress,
         timeout=args.timeout,
+        scheduler=args.scheduler,
     )
     print(summary)
     _list_failures(summary.failures)
@@ -395,6 +479,54 @@ def _fail_if_incomplete(path: Path, n_models: int, new_failures) -> None:
         f"{failed_models} of {n_models} models could not be described and are left out of "
         f"queries and evaluations (first: {first.path}, {first.kind}: {first.error}: "
         f"{first.message}); the index {path} is kept and records them"
+    )
+
+
+# ----------------------------------------------------------------------------------------------
+# query
+
+
+def _run_query(args) -> int:
+    if (args.mesh is None) == (args.id is None):
+        raise UsageError(
+            "give either MESH_FILE or --id N (a model of the index), "
+            + ("not both" if args.mesh is not None else "got neither")
+        )
+    if args.fuse is not None:
+        kinds = [kind for kind, _ in args.fuse]
+        repeated = sorted({kind for kind in kinds if kinds.count(kind) > 1})
+        if repeated:
+            raise UsageError(f"argument --fuse: each kind once, repeated: {', '.join(repeated)}")
+        kind = dict(args.fuse)
+    with Index(args.index) as index:
+        if args.fuse is None:
+            kind = args.kind or _default_kind(index)
+        result = query(
+            index,
+            args.id if args.mesh is None else args.mesh,
+            kind=kind,
+            k=args.k,
+            approximate=args.approximate,
+        )
+    if args.json == "-":
+        print(json.dumps(result.to_dict(), indent=2, allow_nan=False))
+        return 0
+    print(result.format_table(), end="")
+    if args.json is not None:
+        print(f"wrote {result.write_json(args.json)}")
+    return 0
+
+
+def _default_kind(index: Index) -> str:
+    """``fusion`` when the index holds it, else its only kind."""
+    held = list(dict.fromkeys(item.kind for item in index.parameter_sets()))
+    if "fusion" in held:
+        return "fusion"
+    if len(held) == 1:
+        return held[0]
+    raise UsageError(
+        f"argument --kind: {index.path} holds no fusion, so name one of the kinds it holds: "
+        f"{', '.join(held) or 'none'} (or --fuse KIND=WEIGHT ...)"
     )
 
 
@@ -644,8 +776,9 @@ def _run_demo(args) -> int:
     print(evaluation.format_table(), end="")
     for path in written:
         print(f"wrote {staged.final(path)}")
-    print(
-        f"try: {PROG} info {index_path}; {PROG} evaluate {index_path} --kinds shape_dna nodal_graph"
-    )
+    example = staged.final(models[0].file)
+    print(f"try: {PROG} info {index_path}")
+    shown = "nodal_graph" if "nodal_graph" in kinds else kinds[0]
+    print(f"     {PROG} query {index_path} {example} --kind {shown} -k 5")
     _fail_if_incomplete(index_path, summary.models, summary.failures)
     return 0

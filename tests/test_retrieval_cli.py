@@ -189,6 +189,72 @@ def test_info_prints_index_info_as_text_and_json(built, capsys):
     assert all(item["n_descriptors"] == 6 for item in data["parameter_sets"])
 
 
+@pytest.mark.slow
+def test_index_on_a_dask_cluster_stores_what_a_local_run_stores(built, tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    labels, index, _ = built
+    path = tmp_path / "cluster.sqlite"
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", dashboard_address=None
+    ) as cluster:
+        argv = ["index", str(labels), str(path), "--kinds", *KINDS, "--no-progress"]
+        assert main([*argv, "--scheduler", cluster.scheduler_address]) == 0
+    assert ": 6 models, 6 computed, 0 skipped, 0 failed" in capsys.readouterr().out
+    with retrieval.Index(index) as local, retrieval.Index(path) as remote:
+        for kind in KINDS:
+            ids, made_here = local.descriptors(kind)
+            remote_ids, made_there = remote.descriptors(kind)
+            assert np.array_equal(ids, remote_ids)
+            assert [d.to_dict() for d in made_here] == [d.to_dict() for d in made_there]
+
+
+# ----------------------------------------------------------------------------------------------
+# query
+
+
+def test_query_by_model_id_prints_the_library_result(built, capsys):
+    _, index, _ = built
+    assert main(["query", str(index), "--id", "2", "--kind", "shape_dna", "-k", "3"]) == 0
+    expected = retrieval.query(index, 2, kind="shape_dna", k=3)
+    assert capsys.readouterr().out == expected.format_table()
+    # Model 2 is round: its two classmates come first, itself left out.
+    assert [hit.label for hit in expected.hits] == ["round", "round", "long"]
+    assert 2 not in expected.model_ids
+
+
+def test_query_by_a_mesh_file_of_the_index_finds_it_at_distance_zero(built, capsys):
+    labels, index, _ = built
+    mesh = labels.parent / "meshes" / "long_1.off"
+    assert main(["query", str(index), str(mesh), "--kind", "hks", "-k", "2", "--json", "-"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data == json.loads(json.dumps(retrieval.query(index, mesh, kind="hks", k=2).to_dict()))
+    # Described as the index described it: the stored numbers to the bit.
+    assert data["hits"][0]["path"] == "meshes/long_1.off" and data["hits"][0]["distance"] == 0.0
+
+
+def test_query_with_a_fusion_made_now_and_a_json_file(built, tmp_path, capsys):
+    _, index, _ = built
+    out = tmp_path / "q.json"
+    argv = ["query", str(index), "--id", "4", "--fuse", "shape_dna=1", "hks=2.5"]
+    assert main([*argv, "--json", str(out)]) == 0
+    expected = retrieval.query(index, 4, kind={"shape_dna": 1.0, "hks": 2.5})
+    assert capsys.readouterr().out == expected.format_table() + f"wrote {out}\n"
+    assert json.loads(out.read_text()) == json.loads(json.dumps(expected.to_dict()))
+    assert len(expected.hits) == 5  # -k 10 in a collection of 6: every other model
+
+
+def test_approximate_query_reranks_exactly(built, tmp_path, capsys):
+    pytest.importorskip("faiss")
+    _, index, _ = built
+    copy = tmp_path / "index.sqlite"  # the approximate index is kept beside the file
+    shutil.copy(index, copy)
+    assert main(["query", str(copy), "--id", "1", "--kind", "shape_dna", "--approximate"]) == 0
+    table = capsys.readouterr().out
+    exact = retrieval.query(index, 1, kind="shape_dna")
+    # The candidates cover this small collection: the exact hits and distances, marked.
+    assert table == exact.format_table().replace("(exact)", "(approximate)", 1)
+
+
 # ----------------------------------------------------------------------------------------------
 # evaluate
 
@@ -337,6 +403,7 @@ def _bad_cases(built, tmp_path: Path) -> list[tuple[list[str], str]]:
     text = tmp_path / "notes.txt"
     text.write_text("not a mesh list")
     new = str(tmp_path / "new.sqlite")
+    mesh = str(labels.parent / "meshes" / "round_0.off")
     return [
         ([], "the following arguments are required: COMMAND"),
         (["frobnicate"], "invalid choice: 'frobnicate'"),
@@ -350,6 +417,27 @@ def _bad_cases(built, tmp_path: Path) -> list[tuple[list[str], str]]:
         (["index", str(labels), new, "--max-vertices", "many"], "argument --max-vertices"),
         (["index", str(labels), new, "--timeout", "nan"], "argument --timeout"),
         (["index", str(labels), new, "--timeout", "-1"], "argument --timeout"),
+        (["index", str(labels), new, "--scheduler", "nope://host:1"], "not a scheduler address"),
+        (
+            ["index", str(labels), new, "--scheduler", "tcp://127.0.0.1:1", "--jobs", "2"],
+            "jobs: 2 with a scheduler",
+        ),
+        (["query", str(index)], "give either MESH_FILE or --id N"),
+        (["query", str(index), mesh, "--id", "1"], "not both"),
+        (["query", str(index), "--id", "1"], "holds no fusion, so name one of the kinds"),
+        (["query", str(index), "--id", "99", "--kind", "hks"], "no model of id 99"),
+        (["query", str(index), "--id", "-1"], "argument --id"),
+        (["query", str(index), "--id", "1", "--kind", "wks"], "no 'wks' descriptors"),
+        (["query", str(index), "--id", "1", "-k", "0"], "argument -k/--k"),
+        (["query", str(index), "--id", "1", "--fuse", "hks"], "expected KIND=WEIGHT"),
+        (["query", str(index), "--id", "1", "--fuse", "hks=0"], "the weight of hks"),
+        (["query", str(index), "--id", "1", "--fuse", "fusion=1"], "expected KIND=WEIGHT"),
+        (["query", str(index), "--id", "1", "--fuse", "hks=1", "hks=2"], "repeated: hks"),
+        (["query", str(index), "--id", "1", "--kind", "hks", "--fuse", "hks=1"], "not allowed"),
+        (["query", str(index), "--id", "1", "--kind", "hks", "--json", "q.txt"], "argument --json"),
+        (["query", str(index), str(text), "--kind", "hks"], str(text)),
+        (["query", str(index), str(tmp_path / "m.off"), "--kind", "hks"], "m.off does not exist"),
+        (["query", str(foreign), "--id", "1"], str(foreign)),
         (["info", str(tmp_path / "missing.sqlite")], "missing.sqlite does not exist"),
         (["info", str(tmp_path)], "is a folder, not a file"),
         (["info", str(foreign)], str(foreign)),
@@ -491,7 +579,7 @@ def test_python_m_retrieval_as_a_process(built, tmp_path):
 
     done = run("--help")
     assert done.returncode == 0 and done.stdout.startswith(f"usage: {PROG} ")
-    for command in ("index", "evaluate", "info", "demo"):
+    for command in ("index", "query", "evaluate", "info", "demo"):
         assert f"\n    {command} " in done.stdout
     done = run("info", str(built[1]))
     assert done.returncode == 0 and done.stdout.startswith(f"index {built[1]} ")
