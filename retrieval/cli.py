@@ -442,7 +442,7 @@ def _run_index(args) -> int:
     )
     print(summary)
     _list_failures(summary.failures)
-    _fail_if_incomplete(summary.path, summary.models, summary.failures)
+    _fail_if_incomplete(summary.path, summary.failures)
     return 0
 
 
@@ -458,13 +458,14 @@ def _list_failures(failures) -> None:
         print(f"  ... and {len(failures) - LISTED_FAILURES} more ({PROG} info shows the counts)")
 
 
-def _fail_if_incomplete(path: Path, n_models: int, new_failures) -> None:
+def _fail_if_incomplete(path: Path, new_failures) -> None:
     """`RunFailed` when the index holds failures for the parameter sets of its last run."""
     with Index(path) as index:
         active = [
             (item.kind, dict(item.requested)) for item in index.parameter_sets() if item.active
         ]
         failures = [f for f in index.failures() if (f.kind, dict(f.parameters)) in active]
+        n_models = len(index.models())
     if not failures:
         return
     failed_models = len({failure.model_id for failure in failures})
@@ -597,9 +598,11 @@ def _evaluation(
         ids, descriptors = index.descriptors(kind)
         described[kind] = dict(zip(ids.tolist(), descriptors, strict=True))
     failures = {(failure.model_id, failure.kind): failure for failure in index.failures()}
+    # The notes follow a successful evaluation, so that an error stays one line.
+    notes = []
     unlabelled = [model for model in models if label_of[model.id] is None]
     if unlabelled:
-        _note(
+        notes.append(
             f"{len(unlabelled)} of {len(models)} models have no label and are left out of the "
             f"evaluation (first: {unlabelled[0].path})"
         )
@@ -612,7 +615,7 @@ def _evaluation(
                 if first is not None
                 else f"not described yet; run '{PROG} index' again"
             )
-            _note(
+            notes.append(
                 f"{len(lacking)} of {len(models)} models have no {kind!r} descriptor and are "
                 f"left out of the evaluation (first: {lacking[0].path}: {why})"
             )
@@ -624,17 +627,17 @@ def _evaluation(
     if len(kept) < 2:
         raise UsageError(
             f"{index.path}: {len(kept)} models have a label and every descriptor asked; an "
-            "evaluation needs at least two"
+            "evaluation needs at least two (an index of a folder has no labels: give them with "
+            "--labels CSV)"
         )
     distances = {
         kind: ng.descriptor_distances([described[kind][model.id] for model in kept])
         for kind in kinds
     }
-    return evaluate(distances, [label_of[model.id] for model in kept]), kept
-
-
-def _note(text: str) -> None:
-    print(f"{PROG}: note: {text}", file=sys.stderr, flush=True)
+    evaluation = evaluate(distances, [label_of[model.id] for model in kept])
+    for note in notes:
+        print(f"{PROG}: note: {note}", file=sys.stderr, flush=True)
+    return evaluation, kept
 
 
 def _write_results(
@@ -780,5 +783,5 @@ def _run_demo(args) -> int:
     print(f"try: {PROG} info {index_path}")
     shown = "nodal_graph" if "nodal_graph" in kinds else kinds[0]
     print(f"     {PROG} query {index_path} {example} --kind {shown} -k 5")
-    _fail_if_incomplete(index_path, summary.models, summary.failures)
+    _fail_if_incomplete(index_path, summary.failures)
     return 0

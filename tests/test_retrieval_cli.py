@@ -170,6 +170,9 @@ def test_a_broken_mesh_is_listed_the_run_goes_on_and_exits_1(built, tmp_path, ca
     assert "1 models keep the failures of an earlier run" in captured.out
     with retrieval.Index(index) as opened:
         assert len(opened.descriptors("shape_dna")[0]) == 6
+    # An index of a folder has no labels: evaluate says where to give them, in one line.
+    assert main(["evaluate", str(index)]) == 2
+    _one_error_line(capsys, "0 models have a label", "give them with --labels CSV")
     # Once the file is gone, the index is whole again: exit 0.
     (folder / "broken.off").unlink()
     assert main(["index", str(folder), str(index), "--kinds", "shape_dna"]) == 0
