@@ -51,6 +51,31 @@ def data_root(root=None) -> Path:
     )
 
 
+def read_only(values, dtype=None) -> np.ndarray:
+    """A fresh read-only array of `values` (the studies' results hold only read-only arrays)."""
+    array = np.array(values, dtype=dtype)
+    array.flags.writeable = False
+    return array
+
+
+def checked_meshes(meshes, where: str) -> dict:
+    """`meshes` checked as a dict of name -> Mesh, before a study's first model.
+
+    Raises
+    ------
+    MeshError
+        Anything else, naming what the dict holds.
+    """
+    if not isinstance(meshes, dict) or not all(isinstance(m, Mesh) for m in meshes.values()):
+        held = ""
+        if isinstance(meshes, dict):
+            held = f" holding {sorted({type(m).__name__ for m in meshes.values()})}"
+        raise MeshError(
+            f"{where}: meshes must be a dict of name -> Mesh, got {type(meshes).__name__}{held}"
+        )
+    return meshes
+
+
 def checked_kinds(kinds, where: str) -> list[str]:
     """Operator kinds checked before a study starts (a typo must not fail every model in turn).
 

@@ -17,12 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from ..critical import critical_counts
-from ..errors import MeshError, NodalError, RenderError
+from ..errors import NodalError, RenderError
 from ..mesh import Mesh
 from ..nodal import nodal_domains
-from ._data import cached_eigenpairs, checked_kinds, save_figure
-from .failures import attempt
-from .nodal_counts import CollectionStudy
+from ._data import cached_eigenpairs, checked_kinds, read_only, save_figure
+from .nodal_counts import CollectionStudy, study_collection
 
 #: Every model of ``models/closed/`` (genus 0 to 4), by file stem.
 CRITICAL_MODELS = (
@@ -88,12 +87,6 @@ class CriticalAndNodalCounts:
         return out
 
 
-def _read_only(values, dtype=None) -> np.ndarray:
-    array = np.array(values, dtype=dtype)
-    array.flags.writeable = False
-    return array
-
-
 def _counts(mesh: Mesh, kind: str, n: int, cache_dir) -> CriticalAndNodalCounts:
     spectrum = cached_eigenpairs(mesh, kind, n, cache_dir)
     critical = critical_counts(spectrum)
@@ -101,7 +94,7 @@ def _counts(mesh: Mesh, kind: str, n: int, cache_dir) -> CriticalAndNodalCounts:
     return CriticalAndNodalCounts(
         indices=critical.indices,
         eigenvalues=critical.eigenvalues,
-        n_domains=_read_only(domains, np.int64),
+        n_domains=read_only(domains, np.int64),
         n_minima=critical.n_minima,
         n_maxima=critical.n_maxima,
         n_saddles=critical.n_saddles,
@@ -152,22 +145,9 @@ def critical_count_study(
             f"got {n!r}"
         )
     n = int(n)
-    if not isinstance(meshes, dict) or not all(isinstance(m, Mesh) for m in meshes.values()):
-        held = ""
-        if isinstance(meshes, dict):
-            held = f" holding {sorted({type(m).__name__ for m in meshes.values()})}"
-        raise MeshError(
-            f"critical_count_study: meshes must be a dict of name -> Mesh, got "
-            f"{type(meshes).__name__}{held}"
-        )
-    models, failures = {}, []
-    for name, mesh in meshes.items():
-        value = attempt(
-            lambda mesh=mesh: _counts(mesh, kind, n, cache_dir), failures, "critical", name
-        )
-        if value is not None:
-            models[name] = value
-    return CollectionStudy(models, tuple(failures))
+    return study_collection(
+        meshes, "critical_count_study", "critical", lambda mesh: _counts(mesh, kind, n, cache_dir)
+    )
 
 
 def plot_critical_counts(result: CollectionStudy, path) -> Path:

@@ -19,7 +19,14 @@ from ..mesh import Mesh
 from ..mesh_io import load_mesh
 from ..nodal import courant_report, nodal_set
 from ..perturb import simplify
-from ._data import cached_eigenpairs, checked_kinds, data_root, save_figure
+from ._data import (
+    cached_eigenpairs,
+    checked_kinds,
+    checked_meshes,
+    data_root,
+    read_only,
+    save_figure,
+)
 from .failures import attempt
 
 #: Models of ``models/closed/`` for Figure 5 (two pairs of similar shapes: genus-2 and genus-3
@@ -67,25 +74,6 @@ def closed_model(name: str, root=None, *, n_vertices: int | None = None) -> Mesh
     if n_vertices is not None and mesh.n_vertices > n_vertices:
         mesh = simplify(mesh, n_vertices)
     return mesh
-
-
-def _checked_meshes(meshes, where: str) -> dict:
-    if not isinstance(meshes, dict) or not all(isinstance(m, Mesh) for m in meshes.values()):
-        raise MeshError(
-            f"{where}: meshes must be a dict of name -> Mesh, got {type(meshes).__name__}"
-            + (
-                f" holding {sorted({type(m).__name__ for m in meshes.values()})}"
-                if isinstance(meshes, dict)
-                else ""
-            )
-        )
-    return meshes
-
-
-def _readonly(values, dtype=None) -> np.ndarray:
-    array = np.array(values, dtype=dtype)
-    array.flags.writeable = False
-    return array
 
 
 @dataclass(frozen=True, eq=False)
@@ -168,16 +156,42 @@ class CollectionStudy:
         return {"models": models, "failures": [f.to_dict() for f in self.failures]}
 
 
+def study_collection(meshes: dict, where: str, study: str, work) -> CollectionStudy:
+    """``work(mesh)`` for each mesh of a checked dict, a failing one recorded (`attempt`).
+
+    Parameters
+    ----------
+    meshes : dict
+        Name -> Mesh (`checked_meshes`).
+    where : str
+        The study function's name, for the messages.
+    study : str
+        The study's name in its `Failure` records.
+    work : callable
+        Mesh -> the value kept for it.
+
+    Returns
+    -------
+    CollectionStudy
+    """
+    models, failures = {}, []
+    for name, mesh in checked_meshes(meshes, where).items():
+        value = attempt(lambda mesh=mesh: work(mesh), failures, study, name)
+        if value is not None:
+            models[name] = value
+    return CollectionStudy(models, tuple(failures))
+
+
 def _lengths(mesh: Mesh, kind: str, n: int, cache_dir) -> NodalLengths:
     spectrum = cached_eigenpairs(mesh, kind, n, cache_dir)
     indices = np.arange(2, n + 1)
     lengths = np.array([nodal_set(spectrum, int(i)).length for i in indices])
     values = spectrum.eigenvalues[indices - 1]
     return NodalLengths(
-        _readonly(indices),
-        _readonly(values),
-        _readonly(lengths),
-        _readonly(lengths / (np.sqrt(values) * mesh.area)),
+        read_only(indices),
+        read_only(values),
+        read_only(lengths),
+        read_only(lengths / (np.sqrt(values) * mesh.area)),
     )
 
 
@@ -213,22 +227,17 @@ def nodal_length_study(
         An unknown operator kind.
     """
     checked_kinds(kind, "nodal_length_study")
-    models, failures = {}, []
-    for name, mesh in _checked_meshes(meshes, "nodal_length_study").items():
-        value = attempt(
-            lambda mesh=mesh: _lengths(mesh, kind, n, cache_dir), failures, "lengths", name
-        )
-        if value is not None:
-            models[name] = value
-    return CollectionStudy(models, tuple(failures))
+    return study_collection(
+        meshes, "nodal_length_study", "lengths", lambda mesh: _lengths(mesh, kind, n, cache_dir)
+    )
 
 
 def _counts(mesh: Mesh, kind: str, n: int, cache_dir) -> DomainCounts:
     report = courant_report(cached_eigenpairs(mesh, kind, n, cache_dir))
     return DomainCounts(
-        _readonly(report.indices),
-        _readonly(report.counts),
-        _readonly(report.bounds),
+        read_only(report.indices),
+        read_only(report.counts),
+        read_only(report.bounds),
         bool(report.all_hold),
     )
 
@@ -265,7 +274,7 @@ def domain_count_study(
     """
     kinds = checked_kinds(kinds, "domain_count_study")
     models, failures = {}, []
-    for name, mesh in _checked_meshes(meshes, "domain_count_study").items():
+    for name, mesh in checked_meshes(meshes, "domain_count_study").items():
         by_kind = {}
         for kind in kinds:
             value = attempt(

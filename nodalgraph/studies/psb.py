@@ -22,7 +22,7 @@ from ..mesh import Mesh
 from ..mesh_io import load_mesh
 from ..nodal import nodal_domains
 from ..segmentation_metrics import rand_index, segmentation_errors
-from ._data import cached_eigenpairs, checked_kinds, data_root, save_figure
+from ._data import cached_eigenpairs, checked_kinds, data_root, read_only, save_figure
 from .failures import attempt, format_failures
 
 
@@ -206,12 +206,6 @@ def load_psb(root=None, classes=None, limit_per_class: int | None = None) -> lis
 MEASURES = ("rand_index", "gce", "lce", "cut_discrepancy")
 
 
-def _readonly(values, dtype=None) -> np.ndarray:
-    array = np.array(values, dtype=dtype)
-    array.flags.writeable = False
-    return array
-
-
 @dataclass(frozen=True, eq=False)
 class Scores:
     """One method's distances to the human segmentations, one entry a model (Chen et al. 2009).
@@ -235,7 +229,7 @@ class Scores:
     def of_rows(cls, rows: list, with_cut: bool) -> Scores:
         """From one `SegmentationErrors`-like dict a model."""
         names = MEASURES if with_cut else MEASURES[:3]
-        return cls(**{m: _readonly([row[m] for row in rows], float) for m in names})
+        return cls(**{m: read_only([row[m] for row in rows], float) for m in names})
 
     def to_dict(self) -> dict:
         """Measure name -> list of values, for JSON."""
@@ -412,18 +406,18 @@ def psb_study(
         if row is not None:
             scored.append(model)
             rows.append(row)
-    model_ids = _readonly([m.model_id for m in scored], np.int64)
+    model_ids = read_only([m.model_id for m in scored], np.int64)
     return PSBResult(
         kind=kind,
-        indices=_readonly(np.arange(2, n + 1)),
+        indices=read_only(np.arange(2, n + 1)),
         model_ids=model_ids,
-        classes=_readonly([m.class_name for m in scored], str),
-        single=_readonly(np.array([r["single"] for r in rows], float).reshape(len(rows), n - 1)),
-        n_segments=_readonly([r["n_segments"] for r in rows], np.int64),
+        classes=read_only([m.class_name for m in scored], str),
+        single=read_only(np.array([r["single"] for r in rows], float).reshape(len(rows), n - 1)),
+        n_segments=read_only([r["n_segments"] for r in rows], np.int64),
         composition=Scores.of_rows([r["composition"] for r in rows], True),
         kmeans=Scores.of_rows([r["kmeans"] for r in rows], True),
         human=Scores.of_rows([r["human"] for r in rows], False),
-        design=_readonly(np.isin(model_ids % 10, (1, 4, 7))),
+        design=read_only(np.isin(model_ids % 10, (1, 4, 7))),
         failures=tuple(failures),
     )
 

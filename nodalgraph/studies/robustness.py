@@ -25,14 +25,8 @@ from ..nodal import nodal_domains
 from ..perturb import NOISE_FRACTION, add_noise, simplify, transfer_face_labels
 from ..render import render_segmentations
 from ..segmentation_metrics import match_labels, rand_index
-from ._data import cached_eigenpairs, checked_kinds, data_root, save_figure
+from ._data import cached_eigenpairs, checked_kinds, data_root, read_only, save_figure
 from .failures import attempt
-
-
-def _readonly(values, dtype=None) -> np.ndarray:
-    array = np.array(values, dtype=dtype)
-    array.flags.writeable = False
-    return array
 
 
 @dataclass(frozen=True, eq=False)
@@ -199,12 +193,12 @@ def compare_segmentations(
         )
     columns = list(zip(*rows, strict=True))
     return Comparison(
-        indices=_readonly(indices, np.int64),
-        counts_reference=_readonly(columns[0], np.int64),
-        counts_other=_readonly(columns[1], np.int64),
-        rand_error=_readonly(columns[2], float),
-        matched_agreement=_readonly(columns[3], float),
-        neighbor_rand_error=_readonly(columns[4], float),
+        indices=read_only(indices, np.int64),
+        counts_reference=read_only(columns[0], np.int64),
+        counts_other=read_only(columns[1], np.int64),
+        rand_error=read_only(columns[2], float),
+        matched_agreement=read_only(columns[3], float),
+        neighbor_rand_error=read_only(columns[4], float),
     )
 
 
@@ -366,14 +360,14 @@ def pose_study(
     p = indices.size
 
     def stacked(key):
-        return _readonly(np.array([getattr(r, key) for r in rows], float).reshape(len(rows), p))
+        return read_only(np.array([getattr(r, key) for r in rows], float).reshape(len(rows), p))
 
     counts_reference = [nodal_domains(reference, int(i)).n_domains for i in indices]
     counts = [counts_reference] + [list(r.counts_other) for r in rows]
     return PoseComparison(
         names=tuple(names),
-        indices=_readonly(indices),
-        counts=_readonly(np.array(counts, np.int64).reshape(len(rows) + 1, p)),
+        indices=read_only(indices),
+        counts=read_only(np.array(counts, np.int64).reshape(len(rows) + 1, p)),
         rand_error=stacked("rand_error"),
         matched_agreement=stacked("matched_agreement"),
         neighbor_rand_error=stacked("neighbor_rand_error"),
