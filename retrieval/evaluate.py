@@ -32,7 +32,7 @@ from .errors import RetrievalError
 from .metrics import MEASURE_NAMES, RECALL_LEVELS, Measures, RetrievalMeasures, retrieval_measures
 from .output import output_path, written_atomically
 
-__all__ = ["CSV_COLUMNS", "Evaluation", "evaluate"]
+__all__ = ["CSV_COLUMNS", "Evaluation", "checked_evaluation", "evaluate"]
 
 _HEADINGS = ("NN", "FT", "ST", "E", "DCG", "mAP")
 
@@ -341,6 +341,22 @@ class Evaluation:
         with written_atomically(path, "Evaluation.write_csv") as partial:
             partial.write_text(buffer.getvalue(), encoding="utf-8")
         return path
+
+
+def checked_evaluation(evaluation, where: str) -> Evaluation:
+    """`evaluation` checked as an `Evaluation`, for the functions that draw or report one.
+
+    Raises
+    ------
+    RetrievalError
+        Anything else, naming `where` and what was received.
+    """
+    if not isinstance(evaluation, Evaluation):
+        raise RetrievalError(
+            f"{where}: evaluation must be an Evaluation (from retrieval.evaluate), got "
+            f"{type(evaluation).__name__}"
+        )
+    return evaluation
 
 
 def _plain_label(label):

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import RetrievalError
-from .evaluate import Evaluation
+from .evaluate import Evaluation, checked_evaluation
 from .metrics import RECALL_LEVELS
 from .output import output_path, written_atomically
 
@@ -74,11 +74,7 @@ def plot_precision_recall(
         or a path that is not a writable ``.png`` file (nothing is written then).
     """
     where = "plot_precision_recall"
-    if not isinstance(evaluation, Evaluation):
-        raise RetrievalError(
-            f"{where}: evaluation must be an Evaluation (from retrieval.evaluate), got "
-            f"{type(evaluation).__name__}"
-        )
+    checked_evaluation(evaluation, where)
     evaluation = evaluation.select(kinds)
     if average not in ("micro", "macro"):
         raise RetrievalError(f"{where}: average must be 'micro' or 'macro', got {average!r}")

@@ -33,7 +33,7 @@ import numpy as np
 from nodalgraph.errors import NodalGraphError
 
 from .errors import RetrievalError
-from .evaluate import Evaluation
+from .evaluate import Evaluation, checked_evaluation
 from .metrics import MEASURE_NAMES
 from .output import output_path, written_atomically
 from .plots import plot_distance_matrix, plot_precision_recall
@@ -326,11 +326,7 @@ def write_html_report(
         before anything is drawn; nothing is written on failure.
     """
     where = "write_html_report"
-    if not isinstance(evaluation, Evaluation):
-        raise RetrievalError(
-            f"{where}: evaluation must be an Evaluation (from retrieval.evaluate), got "
-            f"{type(evaluation).__name__}"
-        )
+    checked_evaluation(evaluation, where)
     n_models = evaluation.n_models
     path = output_path(path, [".html", ".htm"], where)
     entries = _check_thumbnails(thumbnails, n_models, where)
