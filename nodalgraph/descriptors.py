@@ -51,7 +51,6 @@ import numpy as np
 
 from .eigen import Spectrum, eigensolve
 from .errors import DescriptorError
-from .graphs import COMPONENT_ZERO
 from .mesh import Mesh
 from .nodal import EIGENVECTOR_ZERO
 from .operators import laplacian, operator_kinds
@@ -563,7 +562,6 @@ def _eigenspace_functions(spectrum: Spectrum, modes: _Modes, gap: float) -> np.n
     ndarray, shape (n_dofs, k)
     """
     import scipy.linalg
-    import scipy.sparse.csgraph
 
     chosen = slice(modes.n_constant, modes.n_constant + modes.scaled.size)
     functions = np.array(spectrum.eigenvectors[:, chosen])
@@ -574,18 +572,10 @@ def _eigenspace_functions(spectrum: Spectrum, modes: _Modes, gap: float) -> np.n
             pivots = scipy.linalg.qr(block.T, mode="r", pivoting=True)[1][: stop - start]
             functions[:, start:stop] = block @ block[pivots].T
     # As `nodal_domains` does for an eigenfunction: values below sqrt(eps) of the largest are
-    # the exact zeros they stand for (a function odd under a symmetry of the mesh).
+    # the exact zeros they stand for (a function odd under a symmetry of the mesh, or an
+    # eigenfunction of one component of the mesh, rounding on the others).
     largest = np.abs(functions).max(axis=0, keepdims=True)
     functions[np.abs(functions) <= EIGENVECTOR_ZERO * largest] = 0.0
-    operator = spectrum.operator
-    if operator.mesh.n_components > 1:
-        _, component = scipy.sparse.csgraph.connected_components(operator.stiffness, False)
-        largest = np.zeros((component.max() + 1, functions.shape[1]))
-        np.maximum.at(largest, component, np.abs(functions))
-        # An eigenfunction of one component is rounding noise on the others, whose random
-        # signs would make spurious domains: zero there, as `nodalgraph.graphs` does.
-        quiet = largest <= COMPONENT_ZERO * largest.max(axis=0, keepdims=True)
-        functions[quiet[component]] = 0.0
     return functions
 
 
