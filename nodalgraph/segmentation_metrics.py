@@ -94,8 +94,26 @@ def as_face_labels(labels, name: str = "labels") -> np.ndarray:
 
 
 def _codes(labels, name: str) -> np.ndarray:
-    """Segment codes 0..m-1 of one label per face (labels are names: only equality matters)."""
-    return np.unique(as_face_labels(labels, name), return_inverse=True)[1].ravel()
+    """Segment codes 0..m-1 of one label per face (labels are names: only equality matters).
+
+    The codes are the ranks of the labels among the distinct ones, as ``np.unique``'s inverse
+    gives them. Labels are usually a few integers spread over a range not much larger than the
+    number of faces: there a table of the labels present gives the ranks in O(n), without the
+    sort (segmentation measures run over every human segmentation of every model).
+    """
+    array = as_face_labels(labels, name)
+    if array.dtype.kind in "iub":
+        values = array.astype(np.int8) if array.dtype.kind == "b" else array
+        low = values.min()
+        span = int(values.max()) - int(low)
+        if span < 4 * values.size:
+            # In int64 arithmetic (wrapping for uint64 beyond 2**63 alike on both sides), the
+            # offsets are the exact differences, which are below `span`.
+            offset = values.astype(np.int64) - np.asarray(low).astype(np.int64)
+            present = np.zeros(span + 1, dtype=bool)
+            present[offset] = True
+            return (np.cumsum(present) - 1)[offset]
+    return np.unique(array, return_inverse=True)[1].ravel()
 
 
 def _weights(weights, n: int) -> np.ndarray:

@@ -203,6 +203,26 @@ def test_integral_float_and_boolean_labels_name_the_same_segments():
     assert rand_index(big, b) == rand_index(a, b)
 
 
+@pytest.mark.parametrize(
+    "names",
+    [
+        np.array([-128, 0, 127], dtype=np.int8),  # the whole range of the type
+        np.array([2**63 + 1, 2**64 - 3, 2**64 - 1], dtype=np.uint64),  # beyond int64
+        np.array([-(2**63), 0, 2**63 - 1], dtype=np.int64),  # far apart
+        np.array([7, 12, 40], dtype=np.uint8),
+        np.array([False, True]),
+    ],
+)
+def test_labels_anywhere_in_their_integer_type_are_only_names(names):
+    # Names in increasing order: the segments keep their order, so the measures are equal to
+    # the bit (a relabelling in another order may sum in another order, equal to rounding).
+    a = np.array([0, 0, 1, 1, 2, 2, 0, 1]) % names.size
+    b = np.array([0, 1, 1, 1, 2, 0, 2, 2]) % names.size
+    expected = segmentation_errors(a, b)
+    assert segmentation_errors(names[a], names[b]) == expected
+    assert segmentation_errors(names[a], b) == expected
+
+
 @pytest.mark.parametrize("scale", [1e-300, 1e-5, 1e200, 1e300])
 def test_weights_of_any_scale_give_the_same_measures(scale):
     a, b = _random_pair(3)
