@@ -1041,11 +1041,17 @@ def distance_features(kind: str, parameters: Mapping, stacked) -> np.ndarray:
     return matrix.copy()
 
 
-def feature_distances(kind: str, first, second) -> np.ndarray:
+#: Entries of the temporaries of one block of the chi-squared distance: small enough to stay in
+#: a core's cache (512 KiB), large enough that the loop over blocks costs little.
+CHI_SQUARED_BLOCK = 1 << 16
+
+
+def feature_distances(kind: str, first, second, *, check_finite: bool = True) -> np.ndarray:
     """The distances of `kind` between the rows of two `distance_features` matrices.
 
     Euclidean and L1 with `scipy.spatial.distance.cdist`; chi-squared one row of `first` at a
-    time, vectorised over `second`.
+    time against blocks of rows of `second` (`CHI_SQUARED_BLOCK` entries), whose sums do not
+    depend on the blocks.
 
     Parameters
     ----------
@@ -1053,6 +1059,9 @@ def feature_distances(kind: str, first, second) -> np.ndarray:
         As for `distance_features`.
     first : array_like, shape (n, size)
     second : array_like, shape (m, size)
+    check_finite : bool
+        Check that the matrices hold no NaN or infinity (as SciPy's ``check_finite``): a caller
+        that compares many queries with one checked matrix (a retrieval index) skips it.
 
     Returns
     -------
@@ -1061,8 +1070,8 @@ def feature_distances(kind: str, first, second) -> np.ndarray:
     Raises
     ------
     DescriptorError
-        An unknown kind, or matrices that are not finite, numeric, two-dimensional and of one
-        width.
+        An unknown kind, or matrices that are not numeric, two-dimensional and of one width, or
+        (with `check_finite`) not finite.
     """
     import scipy.spatial.distance
 
@@ -1071,8 +1080,8 @@ def feature_distances(kind: str, first, second) -> np.ndarray:
         raise DescriptorError(
             f"{where}: kind must be one of {', '.join(DISTANCE_METRICS)}, got {kind!r}"
         )
-    first = _finite_matrix(where, "first", first)
-    second = _finite_matrix(where, "second", second)
+    first = _finite_matrix(where, "first", first, check_finite)
+    second = _finite_matrix(where, "second", second, check_finite)
     if first.shape[1] != second.shape[1]:
         raise DescriptorError(
             f"{where}: first has {first.shape[1]} columns and second {second.shape[1]}; "
@@ -1082,15 +1091,18 @@ def feature_distances(kind: str, first, second) -> np.ndarray:
     if metric != "chi_squared":
         return scipy.spatial.distance.cdist(first, second, metric)
     out = np.empty((len(first), len(second)))
+    step = max(1, CHI_SQUARED_BLOCK // max(1, second.shape[1]))
     for i, row in enumerate(first):
-        total = row + second
-        difference = (row - second) ** 2
-        ratio = np.divide(difference, total, out=np.zeros_like(total), where=total > 0)
-        out[i] = 0.5 * ratio.sum(axis=1)
+        for start in range(0, len(second), step):
+            block = second[start : start + step]
+            total = row + block
+            difference = (row - block) ** 2
+            ratio = np.divide(difference, total, out=np.zeros_like(total), where=total > 0)
+            out[i, start : start + step] = 0.5 * ratio.sum(axis=1)
     return out
 
 
-def _finite_matrix(where: str, name: str, value) -> np.ndarray:
+def _finite_matrix(where: str, name: str, value, check_finite: bool = True) -> np.ndarray:
     if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.ndim == 2:
         matrix = value
     else:
@@ -1102,7 +1114,7 @@ def _finite_matrix(where: str, name: str, value) -> np.ndarray:
             raise DescriptorError(
                 f"{where}: {name} must be a numeric matrix (n, size), got shape {matrix.shape}"
             )
-    if not np.isfinite(matrix).all():
+    if check_finite and not np.isfinite(matrix).all():
         raise DescriptorError(f"{where}: {name} holds NaN or infinite values")
     return matrix
 

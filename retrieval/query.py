@@ -41,6 +41,7 @@ from .output import output_path, written_atomically
 
 __all__ = [
     "ANN_CANDIDATES",
+    "ANN_DIMENSIONS",
     "ANN_EF_CONSTRUCTION",
     "ANN_EF_SEARCH",
     "ANN_M",
@@ -64,8 +65,12 @@ ANN_EF_SEARCH = 128
 #: Breadth of the HNSW construction (faiss's ``efConstruction``).
 ANN_EF_CONSTRUCTION = 80
 
+#: The widest Euclidean embedding the graph is built on; a wider one (``hks``, ``wks``, a
+#: fusion) is projected on its principal axes first.
+ANN_DIMENSIONS = 64
+
 #: The version of the approximate index files' layout and embedding: part of their key.
-_ANN_FORMAT = 1
+_ANN_FORMAT = 2
 
 _KINDS = tuple(kind for kind in ng.DESCRIPTOR_KINDS if kind != "fusion")
 
@@ -316,7 +321,8 @@ def _index_members(index: Index, kind, parameters) -> tuple:
             f"kind: index {str(index.path)!r} has no 'fusion' descriptor (every model failed: "
             "see Index.failures())"
         )
-    return ids, _fusion_members(descriptors), _plain(dict(descriptors[0].parameters))
+    first, _, stacked = _stacked(descriptors)
+    return ids, _members(first, stacked), _plain(dict(first.parameters))
 
 
 def _stored_member(index: Index, kind: str, parameters, weight) -> tuple[np.ndarray, _Member]:
@@ -338,18 +344,53 @@ def _features(kind: str, parameters, matrix, where: str) -> np.ndarray:
         raise RetrievalError(f"{where}: its {kind!r} descriptors are unusable ({error})") from None
 
 
-def _fusion_members(descriptors: list) -> list[_Member]:
-    """The members of stored or given ``fusion`` descriptors (all of one parameter set)."""
-    first = descriptors[0]
+def _stacked(descriptors: Iterable) -> tuple:
+    """(the first descriptor, their number, per member kind the stacked distance arrays) of
+    descriptors of one kind and parameter set, read in one pass (a generator is not held)."""
+    first, rows, n = None, [], 0
+    for position, descriptor in enumerate(descriptors):
+        if not isinstance(descriptor, ng.Descriptor):
+            raise RetrievalError(
+                f"descriptors[{position}]: expected a nodalgraph.Descriptor, got "
+                f"{type(descriptor).__name__}"
+            )
+        if first is None:
+            first, given = descriptor, dict(descriptor.parameters)
+            wanted = _plain(given)
+            parts = descriptor.members if descriptor.kind == "fusion" else (descriptor,)
+            names = [ng.DISTANCE_ARRAYS[part.kind] for part in parts]
+            rows = [[] for _ in parts]
+        elif descriptor.kind != first.kind or (
+            # Equal mappings first (the common case, cheap), JSON's view when they differ.
+            descriptor.parameters != given and _plain(dict(descriptor.parameters)) != wanted
+        ):
+            raise RetrievalError(
+                f"descriptors[{position}]: a {descriptor.kind!r} descriptor with other "
+                f"parameters than descriptors[0] ({first.kind!r}); give descriptors of one kind "
+                "and parameter set"
+            )
+        parts = descriptor.members if descriptor.kind == "fusion" else (descriptor,)
+        for row, part, name in zip(rows, parts, names, strict=True):
+            row.append(part.arrays[name].ravel())
+        n += 1
+    if first is None:
+        raise RetrievalError("descriptors: give at least one descriptor")
+    return first, n, [np.array(row) for row in rows]
+
+
+def _members(first: ng.Descriptor, stacked: list) -> list[_Member]:
+    """The members of a searcher over descriptors like `first`, from `_stacked` arrays."""
+    if first.kind != "fusion":
+        features = _features(first.kind, first.parameters, stacked[0], "descriptors")
+        return [_Member(first.kind, MappingProxyType(dict(first.parameters)), None, features)]
     members = []
-    for m, (kind, weight) in enumerate(
-        zip(first.parameters["kinds"], first.parameters["weights"], strict=True)
+    for member, weight, matrix in zip(
+        first.members, first.parameters["weights"], stacked, strict=True
     ):
-        name = ng.DISTANCE_ARRAYS[kind]
-        stacked = np.array([d.members[m].arrays[name].ravel() for d in descriptors])
-        parameters = first.members[m].parameters
-        features = _features(kind, parameters, stacked, "descriptors")
-        members.append(_Member(kind, MappingProxyType(dict(parameters)), float(weight), features))
+        features = _features(member.kind, member.parameters, matrix, "descriptors")
+        members.append(
+            _Member(member.kind, MappingProxyType(dict(member.parameters)), float(weight), features)
+        )
     return members
 
 
@@ -382,9 +423,11 @@ class Searcher:
         and ``wks`` as the square roots of their histogram shares under L2 (the Hellinger
         distance: its square ``sum (sqrt x - sqrt y)**2`` lies between the chi-squared
         distance and twice it, as ``(x - y)**2 / (x + y) = (sqrt x - sqrt y)**2 (sqrt x + sqrt
-        y)**2 / (x + y)`` and the last factor is in [1, 2]); a
-        fusion as its members' embeddings side by side under L1, each scaled by its weight over
-        its median and by the ratio of its exact to its embedded distances over sample pairs.
+        y)**2 / (x + y)`` and the last factor is in [1, 2]); a fusion as its members'
+        embeddings side by side under L2, each scaled by its weight over its median and by the
+        ratio of its exact to its Euclidean distances over sample pairs. A Euclidean embedding
+        wider than `ANN_DIMENSIONS` is projected on its principal axes (the graph's build time
+        grows with the width; the re-ranking makes up for the projection's loss).
         It is persisted in the folder ``<index file>.ann/`` under a key of everything it is
         made of (kind, parameters, model ids, features and the graph's settings), checked with
         the file's SHA-256 before it is read, and rebuilt whenever it is stale; a searcher made
@@ -463,7 +506,8 @@ class Searcher:
         Parameters
         ----------
         descriptors : iterable of nodalgraph.Descriptor
-            All of one kind and parameter set (a ``fusion`` searches its weights).
+            All of one kind and parameter set (a ``fusion`` searches its weights); read once,
+            so that a generator of many descriptors is not held in memory.
         model_ids : sequence of int, optional
             Distinct ids, one per descriptor (default 0, 1, ...).
         paths, labels : sequence of str or None, optional
@@ -480,39 +524,12 @@ class Searcher:
         approximate, candidates = _check_ann_options(approximate, candidates)
         if isinstance(descriptors, ng.Descriptor) or not isinstance(descriptors, Iterable):
             raise RetrievalError("descriptors: expected a sequence of nodalgraph.Descriptor")
-        descriptors = list(descriptors)
-        if not descriptors:
-            raise RetrievalError("descriptors: give at least one descriptor")
-        first = descriptors[0]
-        for position, descriptor in enumerate(descriptors):
-            if not isinstance(descriptor, ng.Descriptor):
-                raise RetrievalError(
-                    f"descriptors[{position}]: expected a nodalgraph.Descriptor, got "
-                    f"{type(descriptor).__name__}"
-                )
-            if descriptor.kind != first.kind or _plain(dict(descriptor.parameters)) != _plain(
-                dict(first.parameters)
-            ):
-                raise RetrievalError(
-                    f"descriptors[{position}]: a {descriptor.kind!r} descriptor with other "
-                    f"parameters than descriptors[0] ({first.kind!r}); give descriptors of one "
-                    "kind and parameter set"
-                )
-        n = len(descriptors)
+        first, n, stacked = _stacked(descriptors)
         ids = _given_ids(model_ids, n)
         paths = _given_texts(paths, n, "paths")
         labels = _given_texts(labels, n, "labels")
-        fusion = None
-        if first.kind == "fusion":
-            members = _fusion_members(descriptors)
-            fusion = _plain(dict(first.parameters))
-        else:
-            name = ng.DISTANCE_ARRAYS[first.kind]
-            stacked = np.array([d.arrays[name].ravel() for d in descriptors])
-            features = _features(first.kind, first.parameters, stacked, "descriptors")
-            members = [
-                _Member(first.kind, MappingProxyType(dict(first.parameters)), None, features)
-            ]
+        members = _members(first, stacked)
+        fusion = _plain(dict(first.parameters)) if first.kind == "fusion" else None
         order = np.argsort(ids, kind="stable")
         if not np.array_equal(order, np.arange(n)):
             members = [
@@ -568,7 +585,14 @@ class Searcher:
 
     # ------------------------------------------------------------------------------------------
 
-    def search(self, target, k: int = 10, *, include_query: bool = False) -> QueryResult:
+    def search(
+        self,
+        target,
+        k: int = 10,
+        *,
+        include_query: bool = False,
+        candidates: int | None = None,
+    ) -> QueryResult:
         """The `k` models nearest to `target`, nearest first, ties by model id.
 
         Parameters
@@ -583,6 +607,9 @@ class Searcher:
         include_query : bool
             For a model id: keep the model itself among the results (by default it is left
             out; other models with the same file content stay).
+        candidates : int, optional
+            For an approximate searcher: the candidates of this query (default the searcher's
+            `candidates`).
 
         Returns
         -------
@@ -599,11 +626,14 @@ class Searcher:
         if not isinstance(include_query, bool | np.bool_):
             raise RetrievalError(f"include_query: expected True or False, got {include_query!r}")
         k = int(k)
+        candidates = (
+            self.candidates if candidates is None else _check_ann_options(False, candidates)[1]
+        )
         text, features, query_id = self._target(target)
         excluded = None if include_query or query_id is None else query_id
         if self._ann is not None:
             wanted = k + (excluded is not None)
-            rows = self._ann.candidates(features, max(self.candidates, wanted))
+            rows = self._ann.candidates(features, max(candidates, wanted))
         else:
             rows = None
         distances = self._distances(features, rows)
@@ -627,7 +657,10 @@ class Searcher:
         total = 0
         for member, query_features in zip(self._members, features, strict=True):
             stored = member.features if rows is None else member.features[rows]
-            distance = ng.feature_distances(member.kind, query_features, stored)[0]
+            # Both matrices were checked finite when made (`_features`).
+            distance = ng.feature_distances(
+                member.kind, query_features, stored, check_finite=False
+            )[0]
             if member.weight is None:
                 return distance
             total = total + member.weight * distance / REFERENCE_MEDIANS[member.kind]
@@ -860,6 +893,18 @@ _CALIBRATION_ROWS = 64
 _BUILD_LOCK = threading.Lock()
 
 
+def _principal_axes(matrix: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """The mean and the `count` principal axes (columns, by decreasing variance) of the rows
+    of `matrix`: the eigenvectors of its covariance (`numpy.linalg.eigh`), each signed so that
+    its largest entry is positive, which makes them the same on every run."""
+    mean = matrix.mean(axis=0)
+    covariance = matrix.T @ matrix - len(matrix) * np.outer(mean, mean)
+    _, vectors = np.linalg.eigh(covariance)
+    axes = vectors[:, ::-1][:, :count]
+    signs = np.sign(axes[np.argmax(np.abs(axes), axis=0), np.arange(axes.shape[1])])
+    return mean, axes * np.where(signs == 0, 1.0, signs)
+
+
 def _replace(path: Path, data: bytes) -> None:
     """Write `path` through a temporary file in its folder and `os.replace`: a reader or a
     concurrent writer sees the old file or the new one, never a part."""
@@ -881,14 +926,16 @@ class _AnnIndex:
         self.faiss = _faiss()
         self.members = searcher._members
         features = [member.features for member in self.members]
-        self.scales = self._block_scales(features)
+        single = len(self.members) == 1 and self.members[0].weight is None
+        cityblock = single and ng.DISTANCE_METRICS[self.members[0].kind] == "cityblock"
+        self.metric = "l1" if cityblock else "l2"
+        self.scales = None if single else self._block_scales(features)
+        self.projection = None
+        wide = self._side_by_side(features)
+        if self.metric == "l2" and wide.shape[1] > ANN_DIMENSIONS:
+            self.projection = _principal_axes(wide, ANN_DIMENSIONS)
         embedding = self._embed(features)
         self.n = len(embedding)
-        self.metric = "l2"
-        if len(self.members) > 1 or self.members[0].weight is not None:
-            self.metric = "l1"
-        elif ng.DISTANCE_METRICS[self.members[0].kind] == "cityblock":
-            self.metric = "l1"
         key = self._key(searcher, embedding)
         self.graph = None if folder is None else self._read(folder, key)
         if self.graph is None:
@@ -904,15 +951,13 @@ class _AnnIndex:
             for member, rows in zip(self.members, features, strict=True)
         ]
 
-    def _block_scales(self, features) -> list | None:
-        """For a fusion: each member's factor in the embedding, its weight over its median
-        times the median ratio of its exact distance to the L1 distance of its block over the
-        pairs of `_CALIBRATION_ROWS` models, so that every block's L1 distance approximates its
-        term of the fusion. None for a single kind (its embedding is not scaled)."""
+    def _block_scales(self, features) -> list:
+        """A fusion member's factor in the embedding: its weight over its median, times the
+        median ratio of its exact distance to the Euclidean distance of its block over the
+        pairs of `_CALIBRATION_ROWS` models, so that each block's share of the embedding's
+        distance is the share of its term in the fusion's."""
         import scipy.spatial.distance
 
-        if len(self.members) == 1 and self.members[0].weight is None:
-            return None
         n = len(features[0])
         rows = np.unique(np.linspace(0, n - 1, min(n, _CALIBRATION_ROWS)).astype(int))
         upper = np.triu_indices(len(rows), 1)
@@ -921,18 +966,25 @@ class _AnnIndex:
             self.members, self._blocks(features), features, strict=True
         ):
             exact = ng.feature_distances(member.kind, exact_features[rows], exact_features[rows])
-            embedded = scipy.spatial.distance.cdist(block[rows], block[rows], "cityblock")
+            embedded = scipy.spatial.distance.cdist(block[rows], block[rows], "euclidean")
             ratio = 1.0
             if len(rows) > 1 and np.median(embedded[upper]) > 0:
                 ratio = float(np.median(exact[upper]) / np.median(embedded[upper]))
             scales.append(member.weight / REFERENCE_MEDIANS[member.kind] * ratio)
         return scales
 
-    def _embed(self, features) -> np.ndarray:
+    def _side_by_side(self, features) -> np.ndarray:
         blocks = self._blocks(features)
         if self.scales is not None:
             blocks = [block * scale for block, scale in zip(blocks, self.scales, strict=True)]
-        return np.ascontiguousarray(np.hstack(blocks), dtype=np.float32)
+        return np.hstack(blocks)
+
+    def _embed(self, features) -> np.ndarray:
+        wide = self._side_by_side(features)
+        if self.projection is not None:
+            mean, axes = self.projection
+            wide = (wide - mean) @ axes
+        return np.ascontiguousarray(wide, dtype=np.float32)
 
     def _key(self, searcher: Searcher, embedding: np.ndarray) -> dict:
         spec = {
@@ -942,6 +994,7 @@ class _AnnIndex:
             "metric": self.metric,
             "M": ANN_M,
             "ef_construction": ANN_EF_CONSTRUCTION,
+            "dimensions": ANN_DIMENSIONS,
         }
         name = hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:24]
         data = hashlib.sha256(searcher.model_ids.tobytes() + embedding.tobytes()).hexdigest()

@@ -375,6 +375,22 @@ def test_distance_features_give_each_kinds_distance_by_its_formula(blob_spectrum
         assert np.array_equal(distances, ng.descriptor_distances(described[:1], described))
 
 
+def test_chi_squared_features_in_blocks_are_the_formula():
+    # More rows than one block holds (CHI_SQUARED_BLOCK entries): the blocks' sums are the sums.
+    rng = np.random.default_rng(0)
+    first, second = rng.random((2, 256)), rng.random((700, 256))
+    second[3] = 0.0
+    second[5, :10] = -first[0, :10]  # x + y = 0: left out
+    expected = []
+    for row in first:
+        total = row + second
+        terms = np.divide((row - second) ** 2, total, out=np.zeros_like(total), where=total > 0)
+        expected.append(0.5 * terms.sum(axis=1))
+    got = ng.feature_distances("hks", first, second)
+    np.testing.assert_allclose(got, expected, rtol=1e-13, atol=0)
+    assert np.array_equal(got[:, 600:], ng.feature_distances("wks", first, second[600:]))
+
+
 def test_distance_features_refuse_bad_input(blob_spectrum):
     descriptor = ng.describe(blob_spectrum, "shape_dna", n_eigenvalues=10)
     values = descriptor.arrays["values"][None]
@@ -392,6 +408,10 @@ def test_distance_features_refuse_bad_input(blob_spectrum):
         ng.feature_distances("shape_dna", values, values[:, :9])
     with pytest.raises(ng.DescriptorError, match="numeric matrix"):
         ng.feature_distances("hks", [["a"]], values)
+    with pytest.raises(ng.DescriptorError, match="second holds NaN"):
+        ng.feature_distances("shape_dna", values, values * np.nan)
+    # Unchecked (a caller that checked its matrix once): NaN passes through, as in SciPy.
+    assert np.isnan(ng.feature_distances("shape_dna", values, values * np.nan, check_finite=False))
 
 
 def test_pairwise_distances_refuse_mixed_lists(blob_spectrum):

@@ -215,27 +215,38 @@ def test_approximate_search_is_the_exact_search_on_a_small_collection(index, tmp
 def jittered(descriptors, n: int, seed: int) -> list:
     """`n` descriptors near the given ones: their numbers times log-normal noise."""
     rng = np.random.default_rng(seed)
-    made = []
-    for i in range(n):
-        base = descriptors[i % len(descriptors)]
+
+    def near(base):
         arrays = {
             name: array * rng.lognormal(0.0, 0.3, array.shape)
             for name, array in base.arrays.items()
         }
-        made.append(ng.Descriptor(base.kind, base.parameters, arrays, base.version))
-    return made
+        members = tuple(near(member) for member in base.members)
+        return ng.Descriptor(base.kind, base.parameters, arrays, base.version, members)
+
+    return [near(descriptors[i % len(descriptors)]) for i in range(n)]
 
 
-@pytest.mark.parametrize("kind", ["hks", "nodal_graph"])
+@pytest.mark.parametrize("kind", ["hks", "nodal_graph", "fusion"])
 def test_approximate_search_finds_the_exact_neighbours_of_a_larger_collection(index, kind):
     _, descriptors = index.descriptors(kind)
     collection = jittered(descriptors, 300, seed=1)
     exact = retrieval.Searcher.from_descriptors(collection)
     approximate = retrieval.Searcher.from_descriptors(collection, approximate=True, candidates=30)
-    # HNSW is approximate, but with 30 candidates re-ranked among 300 models the ten nearest are
-    # found for these queries; the graph is built on one thread: the same on every run.
+    shares = []
     for target in jittered(descriptors, 12, seed=2):
-        assert approximate.search(target, k=10).hits == exact.search(target, k=10).hits
+        expected, found = exact.search(target, k=10), approximate.search(target, k=10)
+        everyone = exact.search(target, k=300)
+        distance = dict(zip(everyone.model_ids.tolist(), everyone.distances, strict=True))
+        assert [hit.distance for hit in found.hits] == [distance[i] for i in found.model_ids]
+        shares.append(len(set(found.model_ids) & set(expected.model_ids)) / 10)
+        if kind != "fusion":
+            assert found.hits == expected.hits
+    # hks (Hellinger under L2) and nodal_graph (its own L1) find the ten nearest of these
+    # queries among 30 candidates of 300; the fusion's embedding (its members side by side,
+    # projected on 64 axes) is looser: recall@10 0.99 here, against about 0.1 for candidates
+    # drawn at random. The graph is built on one thread: the same on every run.
+    assert np.mean(shares) >= (1.0 if kind != "fusion" else 0.95)
 
 
 def test_the_approximate_index_is_kept_rebuilt_when_stale_and_never_trusted(indexed, tmp_path):
