@@ -198,7 +198,7 @@ def test_index_on_a_dask_cluster_stores_what_a_local_run_stores(built, tmp_path,
     labels, index, _ = built
     path = tmp_path / "cluster.sqlite"
     with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", dashboard_address=None
+        n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", dashboard_address=":0"
     ) as cluster:
         argv = ["index", str(labels), str(path), "--kinds", *KINDS, "--no-progress"]
         assert main([*argv, "--scheduler", cluster.scheduler_address]) == 0
@@ -407,11 +407,13 @@ def _bad_cases(built, tmp_path: Path) -> list[tuple[list[str], str]]:
     text.write_text("not a mesh list")
     new = str(tmp_path / "new.sqlite")
     mesh = str(labels.parent / "meshes" / "round_0.off")
+    listing_a_missing_file = _write_labels(tmp_path / "labels.csv", [("gone.off", "round")])
     return [
         ([], "the following arguments are required: COMMAND"),
         (["frobnicate"], "invalid choice: 'frobnicate'"),
         (["index", str(tmp_path / "missing"), new], "'" + str(tmp_path / "missing") + "'"),
         (["index", str(text), new], "is neither a folder nor a .csv file"),
+        (["index", str(listing_a_missing_file), new], "'gone.off' (line 2)"),
         (["index", str(labels), str(foreign)], str(foreign)),
         (["index", str(labels), new, "--kinds", "nope"], "argument --kinds: invalid choice"),
         (["index", str(labels), new, "--kinds"], "argument --kinds"),
