@@ -59,6 +59,24 @@ def shared():
     return shared_path
 
 
+@pytest.fixture(scope="session")
+def closed_model_spectrum():
+    """``get(file_name)``: the linear FEM spectrum (k = 50) of a model of models/closed/.
+
+    Solved once a session: the graph and critical-point tests check different properties of
+    the same eigenfunctions (a Spectrum is a frozen value with read-only arrays).
+    """
+    cache = {}
+
+    def get(name: str) -> ng.Spectrum:
+        if name not in cache:
+            mesh = ng.load_mesh(shared_path("models", "closed", name))
+            cache[name] = ng.eigensolve(ng.laplacian(mesh, "fem_linear"), 50)
+        return cache[name]
+
+    return get
+
+
 def bumpy_sphere():
     """A closed irregular mesh: icosphere(2) with radial noise (no symmetry left)."""
     sphere = ng.icosphere(2)

@@ -112,10 +112,12 @@ def sphere_with_holes(n_holes=3, seed=0) -> ng.Mesh:
     "name",
     [pytest.param(n, marks=pytest.mark.slow) if n == "armadillo.obj" else n for n in CLOSED_MODELS],
 )
-def test_euler_characteristic_of_every_eigenfunction_of_the_closed_models(name):
-    mesh = ng.load_mesh(shared_path("models", "closed", name))
+def test_euler_characteristic_of_every_eigenfunction_of_the_closed_models(
+    name, closed_model_spectrum
+):
+    spectrum = closed_model_spectrum(name)  # load_mesh, fem_linear, k=50
+    mesh = spectrum.operator.mesh
     assert mesh.is_closed
-    spectrum = ng.eigensolve(ng.laplacian(mesh, "fem_linear"), 50)
     counts = ng.critical_counts(spectrum)
     np.testing.assert_array_equal(counts.indices, np.arange(2, 51))
     chi = mesh.n_vertices - mesh.n_edges + mesh.n_faces

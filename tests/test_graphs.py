@@ -906,16 +906,16 @@ def test_sequence_freezes_a_copy_of_a_graph_it_is_given():
 
 
 @pytest.mark.slow
-def test_graphs_of_every_closed_model_up_to_fifty():
+def test_graphs_of_every_closed_model_up_to_fifty(closed_model_spectrum):
     # Genus 0 to 4; the topology of every G_i, i = 2..50, against the model's genus.
     folder = shared_path("models", "closed")
     names = sorted(p.name for p in folder.iterdir())
     assert len(names) == 9
     genera = set()
     for name in names:
-        mesh = ng.load_mesh(folder / name)
+        spectrum = closed_model_spectrum(name)  # load_mesh, fem_linear, k=50
+        mesh = spectrum.operator.mesh
         genera.add(mesh.genus)
-        spectrum = ng.eigensolve(ng.laplacian(mesh, "fem_linear"), k=50)
         sequence = ng.graph_sequence(spectrum)
         assert sequence.indices.tolist() == list(range(2, 51))
         assert sequence.n_domains[0] == 2 and sequence.n_edges[0] == 1
