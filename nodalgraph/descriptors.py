@@ -42,6 +42,7 @@ The kinds
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from numbers import Integral, Real
@@ -584,16 +585,28 @@ def _functions(source: _Source, modes: _Modes) -> np.ndarray:
     return source.shared(key, lambda: _eigenspace_functions(source.spectrum, modes, EIGENSPACE_GAP))
 
 
+# The decomposition graphs of a spectrum's first k eigenspace functions, by spectrum (weakly:
+# they go with it) and k. They cost most of a nodal descriptor (a nodal decomposition per
+# eigenfunction) and are the same for every describe call on that spectrum: the nodal kinds
+# asked one by one, or a fusion after its members. Small (a few nodes a graph, frozen), unlike
+# the per-DOF arrays, which are kept for one call only.
+_GRAPHS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def _nodal_graphs(source: _Source, modes: _Modes) -> list:
     from .graphs import decomposition_graph
     from .nodal import nodal_domains
 
     def make():
-        operator = source.spectrum.operator
-        return [
-            decomposition_graph(nodal_domains(operator, values=function))
-            for function in _functions(source, modes).T
-        ]
+        by_k = _GRAPHS.setdefault(source.spectrum, {})
+        k = modes.scaled.size
+        if k not in by_k:
+            operator = source.spectrum.operator
+            by_k[k] = tuple(
+                decomposition_graph(nodal_domains(operator, values=function))
+                for function in _functions(source, modes).T
+            )
+        return by_k[k]
 
     return source.shared(("graphs", modes.scaled.size), make)
 
