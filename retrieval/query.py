@@ -41,7 +41,6 @@ from .output import output_path, written_atomically
 
 __all__ = [
     "ANN_CANDIDATES",
-    "ANN_DIMENSIONS",
     "ANN_EF_CONSTRUCTION",
     "ANN_EF_SEARCH",
     "ANN_M",
@@ -65,12 +64,8 @@ ANN_EF_SEARCH = 128
 #: Breadth of the HNSW construction (faiss's ``efConstruction``).
 ANN_EF_CONSTRUCTION = 80
 
-#: The widest Euclidean embedding the graph is built on; a wider one (``hks``, ``wks``, a
-#: fusion) is projected on its principal axes first.
-ANN_DIMENSIONS = 64
-
 #: The version of the approximate index files' layout and embedding: part of their key.
-_ANN_FORMAT = 2
+_ANN_FORMAT = 3
 
 _KINDS = tuple(kind for kind in ng.DESCRIPTOR_KINDS if kind != "fusion")
 
@@ -424,10 +419,9 @@ class Searcher:
         distance: its square ``sum (sqrt x - sqrt y)**2`` lies between the chi-squared
         distance and twice it, as ``(x - y)**2 / (x + y) = (sqrt x - sqrt y)**2 (sqrt x + sqrt
         y)**2 / (x + y)`` and the last factor is in [1, 2]); a fusion as its members'
-        embeddings side by side under L2, each scaled by its weight over its median and by the
-        ratio of its exact to its Euclidean distances over sample pairs. A Euclidean embedding
-        wider than `ANN_DIMENSIONS` is projected on its principal axes (the graph's build time
-        grows with the width; the re-ranking makes up for the projection's loss).
+        embeddings side by side under L1, each scaled by its weight over its median and by the
+        median ratio of its exact to its embedded distances over sample pairs (the L1 sum of
+        the blocks is then the fusion's sum of terms, exactly for its L1 members).
         It is persisted in the folder ``<index file>.ann/`` under a key of everything it is
         made of (kind, parameters, model ids, features and the graph's settings), checked with
         the file's SHA-256 before it is read, and rebuilt whenever it is stale; a searcher made
@@ -893,18 +887,6 @@ _CALIBRATION_ROWS = 64
 _BUILD_LOCK = threading.Lock()
 
 
-def _principal_axes(matrix: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """The mean and the `count` principal axes (columns, by decreasing variance) of the rows
-    of `matrix`: the eigenvectors of its covariance (`numpy.linalg.eigh`), each signed so that
-    its largest entry is positive, which makes them the same on every run."""
-    mean = matrix.mean(axis=0)
-    covariance = matrix.T @ matrix - len(matrix) * np.outer(mean, mean)
-    _, vectors = np.linalg.eigh(covariance)
-    axes = vectors[:, ::-1][:, :count]
-    signs = np.sign(axes[np.argmax(np.abs(axes), axis=0), np.arange(axes.shape[1])])
-    return mean, axes * np.where(signs == 0, 1.0, signs)
-
-
 def _replace(path: Path, data: bytes) -> None:
     """Write `path` through a temporary file in its folder and `os.replace`: a reader or a
     concurrent writer sees the old file or the new one, never a part."""
@@ -927,13 +909,9 @@ class _AnnIndex:
         self.members = searcher._members
         features = [member.features for member in self.members]
         single = len(self.members) == 1 and self.members[0].weight is None
-        cityblock = single and ng.DISTANCE_METRICS[self.members[0].kind] == "cityblock"
-        self.metric = "l1" if cityblock else "l2"
+        euclidean = single and ng.DISTANCE_METRICS[self.members[0].kind] != "cityblock"
+        self.metric = "l2" if euclidean else "l1"
         self.scales = None if single else self._block_scales(features)
-        self.projection = None
-        wide = self._side_by_side(features)
-        if self.metric == "l2" and wide.shape[1] > ANN_DIMENSIONS:
-            self.projection = _principal_axes(wide, ANN_DIMENSIONS)
         embedding = self._embed(features)
         self.n = len(embedding)
         key = self._key(searcher, embedding)
@@ -953,9 +931,9 @@ class _AnnIndex:
 
     def _block_scales(self, features) -> list:
         """A fusion member's factor in the embedding: its weight over its median, times the
-        median ratio of its exact distance to the Euclidean distance of its block over the
-        pairs of `_CALIBRATION_ROWS` models, so that each block's share of the embedding's
-        distance is the share of its term in the fusion's."""
+        median ratio of its exact distance to the L1 distance of its block over the pairs of
+        `_CALIBRATION_ROWS` models (1 for the L1 kinds), so that each block's L1 distance
+        approximates its term of the fusion."""
         import scipy.spatial.distance
 
         n = len(features[0])
@@ -966,25 +944,18 @@ class _AnnIndex:
             self.members, self._blocks(features), features, strict=True
         ):
             exact = ng.feature_distances(member.kind, exact_features[rows], exact_features[rows])
-            embedded = scipy.spatial.distance.cdist(block[rows], block[rows], "euclidean")
+            embedded = scipy.spatial.distance.cdist(block[rows], block[rows], "cityblock")
             ratio = 1.0
             if len(rows) > 1 and np.median(embedded[upper]) > 0:
                 ratio = float(np.median(exact[upper]) / np.median(embedded[upper]))
             scales.append(member.weight / REFERENCE_MEDIANS[member.kind] * ratio)
         return scales
 
-    def _side_by_side(self, features) -> np.ndarray:
+    def _embed(self, features) -> np.ndarray:
         blocks = self._blocks(features)
         if self.scales is not None:
             blocks = [block * scale for block, scale in zip(blocks, self.scales, strict=True)]
-        return np.hstack(blocks)
-
-    def _embed(self, features) -> np.ndarray:
-        wide = self._side_by_side(features)
-        if self.projection is not None:
-            mean, axes = self.projection
-            wide = (wide - mean) @ axes
-        return np.ascontiguousarray(wide, dtype=np.float32)
+        return np.ascontiguousarray(np.hstack(blocks), dtype=np.float32)
 
     def _key(self, searcher: Searcher, embedding: np.ndarray) -> dict:
         spec = {
@@ -994,7 +965,6 @@ class _AnnIndex:
             "metric": self.metric,
             "M": ANN_M,
             "ef_construction": ANN_EF_CONSTRUCTION,
-            "dimensions": ANN_DIMENSIONS,
         }
         name = hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:24]
         data = hashlib.sha256(searcher.model_ids.tobytes() + embedding.tobytes()).hexdigest()

@@ -243,9 +243,10 @@ def test_approximate_search_finds_the_exact_neighbours_of_a_larger_collection(in
         if kind != "fusion":
             assert found.hits == expected.hits
     # hks (Hellinger under L2) and nodal_graph (its own L1) find the ten nearest of these
-    # queries among 30 candidates of 300; the fusion's embedding (its members side by side,
-    # projected on 64 axes) is looser: recall@10 0.99 here, against about 0.1 for candidates
-    # drawn at random. The graph is built on one thread: the same on every run.
+    # queries among 30 candidates of 300; the fusion's embedding (its members side by side
+    # under L1, here shape_dna and hks, neither an L1 kind) is looser: recall@10 0.98 here,
+    # against about 0.1 for candidates drawn at random. The graph is built on one thread: the
+    # same on every run.
     assert np.mean(shares) >= (1.0 if kind != "fusion" else 0.95)
 
 
