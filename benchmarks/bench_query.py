@@ -14,7 +14,8 @@ One command (BLAS on one thread, as in the other benchmarks)::
     model in turn, k=10), median of ``--repeats`` runs; the peer, scikit-learn's
     ``NearestNeighbors`` (brute force, the same metric where scikit-learn has it: Euclidean
     ``shape_dna``, L1 ``nodal_*``/``critical_counts`` on the same features), in the same run;
-    the approximate search's recall@10 against the exact one and its latency.
+    the approximate search's recall@10 against the exact one (every model by id, itself left
+    out) and its latency, at the default number of candidates and at fewer.
 ``synthetic``
     A collection of ``--n`` descriptors: every stored descriptor of the index repeated with
     noise (``n / n_models`` copies each; each number plus a Gaussian of 0.25 times that
@@ -52,6 +53,8 @@ K = 10
 NOISE = 0.25
 #: Candidates the synthetic part measures recall and latency at.
 CANDIDATES = (10, 25, 50, 100, 200, 400)
+#: Fewer candidates than the default, on the 200 models of the dev index.
+DEV_CANDIDATES = (11, 25, 50)
 SKLEARN_METRICS = {
     "shape_dna": "euclidean",
     "nodal_graph": "manhattan",
@@ -129,7 +132,8 @@ def part_dev(path: Path, repeats: int) -> None:
     print(f"\n## dev: {path}")
     print(
         f"{'kind':<16} {'n':>4} {'load s':>7} {'exact ms':>9} {'sklearn ms':>11} "
-        f"{'ann build s':>12} {'ann ms':>7} {'recall@10':>9}"
+        f"{'ann build s':>12} {'ann ms':>7} {'recall@10':>9}  recall@10 at "
+        + ", ".join(f"C={count}" for count in DEV_CANDIDATES)
     )
     with retrieval.Index(path) as index:
         for kind in kinds_of(index):
@@ -158,9 +162,14 @@ def part_dev(path: Path, repeats: int) -> None:
                 lambda s=ann, d=descriptors: [s.search(x, K) for x in d], len(descriptors), repeats
             )
             found = [ann.search(int(i), K) for i in ids]
+            fewer = [
+                recall([ann.search(int(i), K, candidates=count) for i in ids], exact)
+                for count in DEV_CANDIDATES
+            ]
             print(
                 f"{kind:<16} {len(ids):>4} {load:>7.3f} {exact_ms:>9.3f} {peer:>11} "
-                f"{build:>12.2f} {ann_ms:>7.3f} {recall(found, exact):>9.3f}"
+                f"{build:>12.2f} {ann_ms:>7.3f} {recall(found, exact):>9.3f}  "
+                + ", ".join(f"{value:.3f}" for value in fewer)
             )
 
 

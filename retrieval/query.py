@@ -51,10 +51,14 @@ __all__ = [
 ]
 
 #: Candidates the approximate search takes from the HNSW graph and re-ranks exactly (at least
-#: ``k``): measured with `benchmarks/bench_query.py` (`benchmarks/README.md`, "Queries").
+#: ``k``): the smallest of those measured at which recall@10 against the exact search is 1 for
+#: every kind on the SHREC'07 dev index and on 100,000 noisy copies of its descriptors
+#: (`benchmarks/bench_query.py`, `benchmarks/README.md`, "Queries").
 ANN_CANDIDATES = 100
 
-#: Neighbours per node of the HNSW graph (faiss's ``M``).
+#: Neighbours per node of the HNSW graph (faiss's ``M``). This and the two breadths below are
+#: common choices, not tuned: with them the graph returned the candidates a brute-force search
+#: of the embedding returns in every case measured; what limits the recall is the embedding.
 ANN_M = 32
 
 #: Breadth of the HNSW search (faiss's ``efSearch``); it is raised to the number of candidates
@@ -429,9 +433,9 @@ class Searcher:
     candidates : int, optional
         How many candidates the approximate search re-ranks (default `ANN_CANDIDATES`; at
         least ``k`` are taken; the search is exact when they cover the collection). The
-        defaults `ANN_CANDIDATES`, `ANN_M` and `ANN_EF_SEARCH` were chosen from recall@10
-        against the exact search on the SHREC'07 dev index and a 100,000-descriptor synthetic
-        one (`benchmarks/bench_query.py`, `benchmarks/README.md`, "Queries").
+        default was chosen from recall@10 against the exact search on the SHREC'07 dev index
+        and a 100,000-descriptor synthetic one (`benchmarks/bench_query.py`,
+        `benchmarks/README.md`, "Queries"), as were the embeddings above.
 
     Attributes
     ----------
