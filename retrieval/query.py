@@ -760,18 +760,18 @@ class Searcher:
         else:
             wanted = _plain(dict(self.parameters[kind]))
         if descriptor is None:
-            found = "none of that kind"
+            found = f"no {kind!r} descriptor"
         else:
             given = _plain(dict(descriptor.parameters))
             differ = sorted(
                 key for key in set(given) | set(wanted) if given.get(key) != wanted.get(key)
             )
-            found = f"one with other parameters ({', '.join(differ)})"
+            found = f"a {kind!r} descriptor of other parameters ({', '.join(differ)})"
         if made_by_index:
             return RetrievalError(
-                f"target: the index's last run describes meshes with {found} for {kind!r}, "
-                f"while this searcher reads another {kind!r} parameter set; query by model id, "
-                "or make the searcher with the parameters of the last run"
+                f"target: the index's last run describes a mesh with {found} than this "
+                "searcher's parameter set; query by model id or by descriptor, or make the "
+                "searcher with the last run's parameters (parameters=None)"
             )
         return RetrievalError(
             f"target: this searcher needs a {kind!r} descriptor with parameters {wanted}; got "

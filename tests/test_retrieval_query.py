@@ -7,6 +7,7 @@ import dataclasses
 import json
 import shutil
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -293,6 +294,33 @@ def test_the_approximate_index_is_kept_rebuilt_when_stale_and_never_trusted(inde
         file.write_text("not what it was")
     result = retrieval.query(path, torus, kind="shape_dna", k=3, approximate=True)
     assert result.hits == exact.hits
+    # Searchers building one persisted index at once: whoever writes last, the files are whole
+    # and agree with each other (the next searcher reads them instead of building).
+    for file in ann.iterdir():
+        file.unlink()
+    with ThreadPoolExecutor(4) as pool:
+        results = list(
+            pool.map(
+                lambda _: retrieval.query(path, torus, kind="shape_dna", k=3, approximate=True),
+                range(4),
+            )
+        )
+    assert all(result.hits == exact.hits for result in results)
+    written = stored()
+    assert len(written) == 2 and not list(ann.glob("*.part"))
+    retrieval.query(path, torus, kind="shape_dna", k=3, approximate=True)
+    assert stored() == written
+    # A later run with other parameters: a searcher of the old set cannot describe a mesh.
+    retrieval.build_index(folder, path, {"shape_dna": {"n_eigenvalues": 12}})
+    old = retrieval.Searcher(path, "shape_dna", parameters={"n_eigenvalues": 10})
+    assert old.search(torus, k=1).hits[0].model_id == new
+    with pytest.raises(
+        retrieval.RetrievalError,
+        match=r"last run describes a mesh with a .shape_dna. descriptor of other parameters "
+        r"\(n_eigenvalues\)",
+    ):
+        old.search(folder / "torus_000.off")
+    old.close()
 
 
 def test_a_missing_faiss_is_a_clear_error(index, monkeypatch):
@@ -353,7 +381,12 @@ def test_bad_queries_raise_one_retrieval_error(index, tmp_path):
         (searcher, (tmp_path / "broken.off",), {}, "target: .*broken.off"),
         (searcher, (other,), {}, r"needs a 'shape_dna' descriptor .*\(n_eigenvalues\)"),
         (searcher, (stored_fusion,), {}, "'shape_dna' descriptor with parameters"),
-        (fusion, (stored_fusion.members[0],), {}, "needs a 'fusion' descriptor"),
+        (
+            fusion,
+            (stored_fusion.members[0],),
+            {},
+            "needs a 'fusion' descriptor.*got no 'fusion' descriptor",
+        ),
         (searcher, ({"shape_dna": other},), {}, "other parameters"),
         (searcher, (1,), {"k": 0}, "k: expected an integer >= 1"),
         (searcher, (1,), {"k": 2.0}, "k: expected an integer"),
