@@ -987,7 +987,8 @@ def build_index(
         alone writes the file, each model in its own transaction: a lost scheduler or worker
         stops the run with a `RetrievalError` and loses only the models in flight; run again
         to resume. The connection waits for the scheduler as long as Dask's
-        ``distributed.comm.timeouts.connect`` says (30 s by default).
+        ``distributed.comm.timeouts.connect`` says (30 s by default); the tasks wait for
+        workers, so a scheduler may be given before its workers have joined.
 
     Returns
     -------
