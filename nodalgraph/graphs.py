@@ -49,14 +49,6 @@ AREA_TOLERANCE = 1e-9
 FORMAT = "nodalgraph.GraphSequence"
 FORMAT_VERSION = 1
 
-#: On a mesh of several components, an eigenfunction whose largest magnitude on a component is at
-#: most this fraction of its largest magnitude overall is taken as zero there. In exact arithmetic
-#: an eigenfunction of one component vanishes on every component that does not share its
-#: eigenvalue; computed, it is rounding there (~1e-15 relative, see `graph_sequence`), whose
-#: random signs would make dozens of spurious domains. sqrt(eps) lies far above that rounding and
-#: far below any part of a function that could be told from it.
-COMPONENT_ZERO = math.sqrt(np.finfo(float).eps)
-
 # Node attributes: name -> (the decomposition array it comes from, JSON form: "int", "float",
 # "point" for a triple of floats).
 _NODE_ATTRIBUTES = {
@@ -494,14 +486,14 @@ def graph_sequence(spectrum: Spectrum, indices=None) -> GraphSequence:
     Notes
     -----
     On a mesh of several components, an eigenfunction of one component is zero on the others
-    in exact arithmetic (unless they share its eigenvalue), and rounding there. Where its
-    largest magnitude on a component is at most `COMPONENT_ZERO` of its largest magnitude, it is
-    taken as zero on that component: the component holds no domain (its area counts in the
-    graph's ``nodal_area``) instead of the spurious domains of the rounding's random signs. An
-    eigenfunction shared by several components (an eigenspace mixing them) keeps its domains on
-    each. An operator that couples components (``belkin``, whose heat-kernel neighbourhoods
+    in exact arithmetic (unless they share its eigenvalue), and rounding there, whose random
+    signs would make dozens of spurious domains. `nodalgraph.nodal_domains` takes an
+    eigenfunction's values at most ``nodal.EIGENVECTOR_ZERO`` of its largest magnitude as exact
+    zeros, so such a component holds no domain (its area counts in the graph's ``nodal_area``).
+    An eigenfunction shared by several components (an eigenspace mixing them) keeps its domains
+    on each. An operator that couples components (``belkin``, whose heat-kernel neighbourhoods
     reach across gaps narrower than its cut-off) has small genuine values on the others: those
-    at most `COMPONENT_ZERO` of the peak are set to 0 as well, larger ones keep their domains.
+    at most that fraction of the peak are zeros as well, larger ones keep their domains.
     """
     where = "graph_sequence"
     domains = _domains(where, spectrum, indices)
@@ -593,16 +585,7 @@ def _domains(where: str, spectrum, indices) -> dict:
         chosen = _default(where, spectrum)
     else:
         chosen = _checked_indices(where, spectrum, indices)
-    operator = spectrum.operator
-    domains = {}
-    for i, silent in zip(chosen.tolist(), _quiet_components(spectrum, chosen), strict=True):
-        if silent is None:
-            domains[i] = nodal_domains(spectrum, i)
-        else:
-            values = np.array(spectrum.eigenvectors[:, i - 1])
-            values[silent] = 0.0
-            domains[i] = nodal_domains(operator, values=values)
-    return domains
+    return {i: nodal_domains(spectrum, i) for i in chosen.tolist()}
 
 
 def _n_constants(operator) -> int:
@@ -612,24 +595,6 @@ def _n_constants(operator) -> int:
         return mesh.n_components
     fixed = np.unique(mesh.vertex_components[mesh.boundary_vertices]).size
     return mesh.n_components - fixed
-
-
-def _quiet_components(spectrum: Spectrum, indices: np.ndarray) -> list:
-    """For each index, None, or a mask of the DOFs on components where it is numerically zero."""
-    operator = spectrum.operator
-    mesh = operator.mesh
-    if mesh.n_components == 1:
-        return [None] * indices.size
-    component = np.empty(operator.n_dofs, dtype=np.int64)
-    component[: mesh.n_vertices] = mesh.vertex_components
-    # Every DOF beyond the vertices lies in an element, whose corners give its component.
-    component[operator.element_dofs] = mesh.vertex_components[mesh.faces[:, 0]][:, None]
-    order = np.argsort(component, kind="stable")
-    starts = np.searchsorted(component[order], np.arange(mesh.n_components))
-    magnitudes = np.abs(np.take(spectrum.eigenvectors, indices - 1, axis=1))
-    peaks = np.maximum.reduceat(np.take(magnitudes, order, axis=0), starts, axis=0)
-    quiet = peaks <= COMPONENT_ZERO * peaks.max(axis=0)
-    return [quiet[component, n] if quiet[:, n].any() else None for n in range(indices.size)]
 
 
 def _checked_indices(where: str, spectrum: Spectrum, indices) -> np.ndarray:

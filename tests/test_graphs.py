@@ -961,3 +961,28 @@ def test_sequence_refuses_repeated_indices_and_values_json_cannot_write():
     )
     with pytest.raises(NodalError, match="a value JSON cannot write"):
         sequence.to_json()
+
+
+def test_two_symmetric_components_renumbered_give_the_same_graphs():
+    # Two ellipsoids of distinct axes: every eigenvalue is simple, and the eigenfunctions odd
+    # under a symmetry plane vanish on it, where they are computed as rounding of random sign.
+    # The live component takes those values as the zeros they are, as the quiet one does: the
+    # graphs do not depend on the numbering of the vertices and faces.
+    ico = ng.icosphere(2)
+    vertices = np.vstack([ico.vertices * (1.0, 1.3, 0.8), ico.vertices * (2.0, 1.5, 1.1) + 5.0])
+    faces = np.vstack([ico.faces, ico.faces + ico.n_vertices])
+    rng = np.random.default_rng(1)
+    order = rng.permutation(len(vertices))
+    inverse = np.argsort(order)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ng.MeshWarning)  # the multiplicity of lambda = 0
+        first = ng.Mesh(vertices, faces)
+        second = ng.Mesh(vertices[order], inverse[faces][rng.permutation(len(faces))])
+    sequences = [
+        ng.graph_sequence(ng.eigensolve(ng.laplacian(m, "fem_linear"), 30)) for m in (first, second)
+    ]
+    assert sequences[0].n_domains.tolist() == sequences[1].n_domains.tolist()
+    assert sequences[0].n_edges.tolist() == sequences[1].n_edges.tolist()
+    for a, b in zip(sequences[0].graphs, sequences[1].graphs, strict=True):
+        areas = sorted(area for _, area in a.nodes(data="area"))
+        assert np.allclose(areas, sorted(area for _, area in b.nodes(data="area")), rtol=1e-9)
