@@ -16,7 +16,8 @@ One command each (BLAS on one thread, as in the other benchmarks; run them one a
     python benchmarks/bench_index.py compare A.sqlite B.sqlite
 
     # CPU seconds of one index task (describing a mesh) in a process-pool worker, in a Dask
-    # worker as Dask starts it, and in one without Dask's MALLOC_TRIM_THRESHOLD_, mesh by mesh
+    # worker as Dask starts it, and in one without Dask's MALLOC_TRIM_THRESHOLD_, mesh by mesh;
+    # then the CPU an idle Dask worker process spends
     python benchmarks/bench_index.py task-cpu MESH [MESH ...]
 
 `local` and `cluster` refuse an INDEX that exists, so that each times a whole first run.
@@ -196,14 +197,22 @@ def compare(arguments) -> None:
         sys.exit(1)
 
 
-def _task_cpu(file: str) -> tuple[float, float]:
+def _task_cpu(file: str) -> tuple[float, float, float]:
     """Load and describe one mesh with the index's default kind (what an index task computes);
-    (CPU s of the calling thread, wall s)."""
+    (CPU s of the calling thread, CPU s of its whole process meanwhile, wall s)."""
     import nodalgraph as ng
 
-    cpu, wall = time.thread_time(), time.perf_counter()
+    thread, process, wall = time.thread_time(), time.process_time(), time.perf_counter()
     ng.describe(ng.load_mesh(file), "fusion")
-    return time.thread_time() - cpu, time.perf_counter() - wall
+    return (
+        time.thread_time() - thread,
+        time.process_time() - process,
+        time.perf_counter() - wall,
+    )
+
+
+#: Seconds over which `task-cpu` measures the CPU an idle Dask worker process spends.
+IDLE_SECONDS = 20.0
 
 
 def task_cpu(arguments) -> None:
@@ -241,14 +250,32 @@ def task_cpu(arguments) -> None:
         for file in files:
             for name, run in runners.items():
                 columns[name].append(run(file))
-    print(f"load average (1, 5, 15 min): {_load()}")
-    print("| mesh | " + " | ".join(f"{name} CPU s (wall s)" for name in columns) + " |")
+        print(f"load average (1, 5, 15 min): {_load()}")
+        # Dask's standing cost: an idle worker process's CPU (heartbeats, event loop, memory
+        # monitor, profiler), here the last client's.
+        before = next(iter(client.run(time.process_time).values()))
+        time.sleep(IDLE_SECONDS)
+        idle = next(iter(client.run(time.process_time).values())) - before
+    print(
+        "CPU s of the task's thread / of its whole process meanwhile (wall s), mesh by mesh in "
+        "turn:\n"
+    )
+    print("| mesh | " + " | ".join(columns) + " |")
     print("|---|" + "---:|" * len(columns))
     for row, file in enumerate(files):
-        cells = [f"{columns[name][row][0]:.2f} ({columns[name][row][1]:.2f})" for name in columns]
+        cells = ["{:.2f} / {:.2f} ({:.2f})".format(*columns[name][row]) for name in columns]
         print(f"| {Path(file).name} | " + " | ".join(cells) + " |")
-    totals = [sum(cpu for cpu, _ in columns[name]) for name in columns]
-    print("| total CPU s | " + " | ".join(f"{total:.2f}" for total in totals) + " |")
+    totals = [
+        "{:.2f} / {:.2f} ({:.2f})".format(
+            *(sum(values) for values in zip(*columns[name], strict=True))
+        )
+        for name in columns
+    ]
+    print("| total | " + " | ".join(totals) + " |")
+    print(
+        f"\nan idle Dask worker process: {idle:.2f} CPU s in {IDLE_SECONDS:.0f} s "
+        f"({100 * idle / IDLE_SECONDS:.1f}% of a core)"
+    )
 
 
 def main() -> None:
