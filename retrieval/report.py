@@ -5,12 +5,20 @@ class), the precision-recall curves and the class-ordered distance matrices (`re
 then, class by class, each query beside its top-k results under every kind, as thumbnails of the
 meshes, the results of another class than the query's marked (a red frame and "✗ <class>").
 
-One file: every picture is embedded as a base64 ``data:image/png`` URI, so the report can be
-mailed, archived or opened from anywhere without a folder beside it, and no request leaves the
-page (no script, no external style sheet or font). The price is size: a thumbnail (~6 kB at the
-default size, a third more in base64) is embedded at every place it appears, so a report of
-``q`` queries, ``K`` kinds and ``k`` results holds ``q (1 + K k)`` thumbnails (200 queries, one
-kind, k = 5: about 9 MB). Pass ``queries=`` to show fewer.
+One file by default (``images="inline"``): every picture is embedded as a base64
+``data:image/png`` URI, so the report can be mailed, archived or opened from anywhere without a
+folder beside it, and no request leaves the page (no external style sheet, font or script). Each
+distinct picture is embedded once: the first ``<img>`` showing it carries the data URI and an
+``id``, every later one names that ``id`` in ``data-picture``, and a three-line inline script
+gives those the same ``src`` when the page is read (the browser's image cache is keyed by URL:
+the repeats share one image). The file grows with the models shown, not with the places they
+appear (``q`` queries, ``K`` kinds and ``k`` results show up to
+``q (1 + K k)`` thumbnails but at most ``n_models`` distinct ones). Without script, the tables,
+the plots and the first picture of each model still show; the repeats show the model's name.
+
+``images="folder"`` writes the pictures as PNG files into a folder beside the page
+(``report.html`` and ``report_files/``) and the page refers to them by relative URLs: a small
+page, each picture a file, no script; the folder must travel with the page.
 
 Thumbnails are drawn by the project's renderer (`render_thumbnail`, through
 `nodalgraph.render_functions`: upright default view, flat shading, back faces culled), only for
@@ -25,11 +33,13 @@ import base64
 import html
 import os
 import tempfile
+import urllib.parse
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from nodalgraph.cli import StagedFolder, UsageError
 from nodalgraph.errors import NodalGraphError
 
 from .errors import RetrievalError
@@ -38,7 +48,10 @@ from .metrics import MEASURE_NAMES
 from .output import output_path, written_atomically
 from .plots import plot_distance_matrix, plot_precision_recall
 
-__all__ = ["THUMBNAIL_COLOR", "render_thumbnail", "write_html_report"]
+__all__ = ["IMAGE_MODES", "THUMBNAIL_COLOR", "render_thumbnail", "write_html_report"]
+
+#: Where `write_html_report` puts the pictures: in the page, or in a folder beside it.
+IMAGE_MODES = ("inline", "folder")
 
 #: The colour of the mesh in a thumbnail (a light steel blue: the flat shading stays visible).
 THUMBNAIL_COLOR = "#a9bfd6"
@@ -72,6 +85,7 @@ figure.thumb { margin: 0; width: 108px; text-align: center; font-size: 11px; lin
                overflow-wrap: anywhere; }
 figure.thumb figcaption { min-height: 3.8em; }
 figure.thumb img { width: 100px; height: 100px; display: block; margin: 0 auto; }
+figure.thumb img:not([src]) { background: #f2f2f2; color: #777; }
 figure.thumb div.placeholder { width: 100px; height: 100px; margin: 0 auto; background: #f2f2f2;
                                display: flex; align-items: center; justify-content: center;
                                color: #999; }
@@ -131,8 +145,44 @@ def render_thumbnail(mesh, path, *, size: float = 1.0, view=None) -> Path:
         raise RetrievalError(f"{where}: {exc}") from None
 
 
-def _data_uri(png: bytes) -> str:
-    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+class _Pictures:
+    """The ``<img>`` attributes that show each picture, every distinct one stored once.
+
+    ``inline``: the first place a picture appears gets ``id`` and the data URI, later places
+    ``data-picture`` naming that id (`_COPY_SOURCES` fills them in). ``folder``: every place gets
+    the relative URL (`url_prefix` + name) of the picture's file, kept in `files` to write.
+    """
+
+    def __init__(self, images: str, url_prefix: str):
+        self.images, self.url_prefix = images, url_prefix
+        self.references: dict[bytes, str] = {}
+        self.files: dict[str, bytes] = {}  # folder: file name -> PNG, to write
+        self.repeated = False
+
+    def attributes(self, png: bytes, name: str) -> str:
+        """`png` shown here; `name` (a safe file name stem) names its file or id the first time."""
+        reference = self.references.get(png)
+        if self.images == "folder":
+            if reference is None:
+                self.files[f"{name}.png"] = png
+                reference = self.references[png] = self.url_prefix + f"{name}.png"
+            return f'src="{html.escape(reference)}"'
+        if reference is not None:
+            self.repeated = True
+            return f'data-picture="{reference}"'
+        self.references[png] = f"picture-{name}"
+        uri = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+        return f'id="picture-{name}" src="{uri}"'
+
+
+# Run where it stands, at the end of the body, before the page's load event: every image then
+# loads as part of the page. A data URI read back from ``src`` is the same URL, decoded once.
+_COPY_SOURCES = """<script>
+for (const img of document.querySelectorAll("img[data-picture]")) {
+  img.src = document.getElementById(img.dataset.picture).src;
+}
+</script>
+"""
 
 
 def _check_thumbnails(thumbnails, n_models: int, where: str) -> list | None:
@@ -260,11 +310,12 @@ def _tables(evaluation: Evaluation, kinds: list[str]) -> str:
 
 
 def _figure(image: str | None, name: str, lines: list[str], css: str, data: dict) -> str:
-    """One thumbnail with its caption (`lines` already escaped), `data` as data-* attributes."""
+    """One thumbnail (`image`: its ``<img>`` attributes) with its caption (`lines` already
+    escaped), `data` as data-* attributes."""
     escape = html.escape
     attributes = "".join(f' data-{key}="{escape(str(value))}"' for key, value in data.items())
     picture = (
-        f'<img src="{image}" alt="{escape(name)}" width="100" height="100">'
+        f'<img {image} alt="{escape(name)}" width="100" height="100">'
         if image is not None
         else '<div class="placeholder">no picture</div>'
     )
@@ -286,8 +337,9 @@ def write_html_report(
     queries=None,
     title: str = "Retrieval evaluation",
     thumbnail_size: float = 1.0,
+    images: str = "inline",
 ) -> Path:
-    """Write the HTML report of an evaluation: one self-contained file (see the module docstring).
+    """Write the HTML report of an evaluation: one self-contained file, or a page and its pictures.
 
     Parameters
     ----------
@@ -311,6 +363,11 @@ def write_html_report(
     title : str
     thumbnail_size : float
         Inches at 100 dpi of each rendered thumbnail (`render_thumbnail`).
+    images : {"inline", "folder"}
+        ``"inline"``: one self-contained file, every distinct picture embedded once as a data URI
+        (the module docstring says how). ``"folder"``: the pictures as PNG files in the folder
+        ``<name>_files`` beside the page (``report.html``: ``report_files/``; files of the same
+        names are replaced, others kept), the page referring to them by relative URLs.
 
     Returns
     -------
@@ -322,7 +379,8 @@ def write_html_report(
         `evaluation` not an `Evaluation`; `thumbnails` or `names` not one per model, a
         thumbnail that is not a Mesh or an existing file, a mesh file that does not load, a
         ``.png`` entry that is not a PNG; `top_k`, `kinds`, `queries`, `title` or
-        `thumbnail_size` out of range; a path that is not a writable ``.html`` file. Checked
+        `thumbnail_size` out of range; `images` not one of `IMAGE_MODES`, or its folder an
+        existing file; a path that is not a writable ``.html`` file. Checked
         before anything is drawn; nothing is written on failure.
     """
     where = "write_html_report"
@@ -354,6 +412,17 @@ def write_html_report(
         raise RetrievalError(
             f"{where}: thumbnail_size must be a number of inches in (0, 10], got {thumbnail_size!r}"
         )
+    if not isinstance(images, str) or images not in IMAGE_MODES:
+        raise RetrievalError(
+            f"{where}: images must be 'inline' (one file) or 'folder' (the pictures in a "
+            f"folder beside the page), got {images!r:.80}"
+        )
+    files = path.with_name(path.stem + "_files")
+    if images == "folder" and files.exists() and not files.is_dir():
+        raise RetrievalError(
+            f"{where}: images='folder' writes the pictures into {str(files)!r}, which is a file; "
+            "remove it or choose another path"
+        )
     evaluated = evaluation.evaluated_queries
     position = {int(q): i for i, q in enumerate(evaluated)}
     shown = _shown_queries(queries, position, where)
@@ -365,14 +434,19 @@ def write_html_report(
     )
     with tempfile.TemporaryDirectory(prefix="nodalgraph-report-") as scratch:
         folder = Path(scratch)
-        images = {}
+        pngs = {}
         if entries is not None:
             for index in needed:
-                png = _thumbnail_png(entries[index], index, folder, float(thumbnail_size), where)
-                images[index] = _data_uri(png)
+                pngs[index] = _thumbnail_png(
+                    entries[index], index, folder, float(thumbnail_size), where
+                )
         plot_precision_recall(evaluation, folder / "precision_recall.png", kinds=kinds)
         plots = [
-            ("Precision-recall curves", _data_uri((folder / "precision_recall.png").read_bytes()))
+            (
+                "Precision-recall curves",
+                "precision-recall",
+                (folder / "precision_recall.png").read_bytes(),
+            )
         ]
         for i, kind in enumerate(kinds):
             target = folder / f"distances_{i}.png"
@@ -382,7 +456,7 @@ def write_html_report(
                 target,
                 title=f"{kind}: distances, {n_models} models by class",
             )
-            plots.append((f"Distance matrix of {kind}", _data_uri(target.read_bytes())))
+            plots.append((f"Distance matrix of {kind}", f"distances-{i}", target.read_bytes()))
 
     escape = html.escape
     first = evaluation.measures[kinds[0]]
@@ -395,7 +469,16 @@ def write_html_report(
         summary += (
             f" {first.excluded_queries.size} queries of single-model classes are not evaluated."
         )
-    plot_html = "".join(f'<img class="plot" src="{uri}" alt="{escape(alt)}">' for alt, uri in plots)
+    pictures = _Pictures(images, urllib.parse.quote(files.name) + "/")
+
+    def thumbnail(index: int) -> str | None:
+        png = pngs.get(index)
+        return None if png is None else pictures.attributes(png, f"model-{index}")
+
+    plot_html = "".join(
+        f'<img class="plot" {pictures.attributes(png, name)} alt="{escape(alt)}">'
+        for alt, name, png in plots
+    )
 
     blocks = []
     by_class: dict = {}
@@ -422,7 +505,7 @@ def write_html_report(
         )
         for q in by_class[label]:
             query_figure = _figure(
-                images.get(q),
+                thumbnail(q),
                 model_names[q],
                 [f"<b>{escape(model_names[q])}</b>", escape(str(label))],
                 "query-model",
@@ -445,7 +528,7 @@ def write_html_report(
                         lines.append(f'<span class="wrong-mark">✗ {escape(str(labels[j]))}</span>')
                     results.append(
                         _figure(
-                            images.get(j),
+                            thumbnail(j),
                             model_names[j],
                             lines,
                             "result wrong" if wrong else "result right",
@@ -493,11 +576,21 @@ a green frame: same class as the query; a <span class="wrong-mark">red frame and
 another class.</p>
 <p class="legend">Classes, worst first (first tier of {escape(kinds[0])}): {navigation}.</p>
 {chr(10).join(blocks)}
-</body>
+{_COPY_SOURCES if pictures.repeated else ""}</body>
 </html>
 """
-    with written_atomically(path, where) as partial:
-        partial.write_text(document, encoding="utf-8")
+    if images == "inline":
+        with written_atomically(path, where) as partial:
+            partial.write_text(document, encoding="utf-8")
+        return path
+    try:
+        with StagedFolder(files, f"{where}: the pictures' folder") as staged:
+            for name, png in pictures.files.items():
+                (staged.path / name).write_bytes(png)
+            with written_atomically(path, where) as partial:
+                partial.write_text(document, encoding="utf-8")
+    except UsageError as exc:
+        raise RetrievalError(str(exc)) from None
     return path
 
 

@@ -9,6 +9,7 @@ import json
 import os
 import shutil
 import subprocess
+import urllib.parse
 from html.parser import HTMLParser
 
 import matplotlib.image
@@ -261,7 +262,12 @@ def test_distance_matrix_is_drawn_in_class_order(tmp_path):
 
 
 class _Document(HTMLParser):
-    """Checks that every element is closed in order and collects images and result figures."""
+    """Checks that every element is closed in order and collects images and result figures.
+
+    Each image records the ``data-model`` of its figure (``"model"``) and its picture
+    (``"picture"``): its own ``src``, or the ``src`` of the earlier image its ``data-picture``
+    names (which must exist by then: without script, each picture shows where it first appears).
+    """
 
     VOID = {"meta", "img", "br", "link", "input", "hr"}
 
@@ -271,7 +277,9 @@ class _Document(HTMLParser):
         self.doctype = False
         self.tables: dict[str, list[list[str]]] = {}  # table class -> rows of cell texts
         self.ids, self.links = set(), []
-        self._table = self._cell = None
+        self.sources: dict[str, str] = {}  # image id -> src
+        self.scripts: list[str] = []
+        self._table = self._cell = self._figure = self._script = None
 
     def handle_decl(self, decl):
         self.doctype = decl.lower() == "doctype html"
@@ -279,8 +287,15 @@ class _Document(HTMLParser):
     def handle_starttag(self, tag, attrs):
         attributes = dict(attrs)
         if tag == "img":
-            self.images.append(attributes)
+            if "id" in attributes:
+                self.sources[attributes["id"]] = attributes["src"]
+            picture = attributes.get("src") or self.sources[attributes["data-picture"]]
+            model = None if self._figure is None else self._figure.get("data-model")
+            self.images.append({**attributes, "picture": picture, "model": model})
+        if tag == "script":
+            self._script = []
         if tag == "figure":
+            self._figure = attributes
             classes = attributes.get("class", "").split()
             if "result" in classes:
                 self.results.append({**attributes, "classes": classes})
@@ -303,6 +318,8 @@ class _Document(HTMLParser):
     def handle_data(self, data):
         if self._cell is not None:
             self._cell.append(data)
+        if self._script is not None:
+            self._script.append(data)
 
     def handle_endtag(self, tag):
         assert self.stack and self.stack[-1] == tag, (tag, self.stack[-5:])
@@ -312,6 +329,11 @@ class _Document(HTMLParser):
             self._cell = None
         if tag == "table":
             self._table = None
+        if tag == "figure":
+            self._figure = None
+        if tag == "script":
+            self.scripts.append("".join(self._script))
+            self._script = None
 
 
 def _parse(path) -> _Document:
@@ -344,12 +366,19 @@ def test_html_report_embeds_every_picture(example, tmp_path):
     assert len(plots) == 1 + len(KINDS)
     assert len(thumbnails) == n_queries * (1 + len(KINDS) * k)
     for image in document.images:
-        picture = _png(image["src"])
+        picture = _png(image["picture"])
         flat = picture.reshape(-1, picture.shape[2])
         assert (flat != flat[0]).any()
     for image in thumbnails:
-        assert _png(image["src"]).shape[:2] == (100, 100)
+        assert _png(image["picture"]).shape[:2] == (100, 100)
     assert sorted(document.queries) == list(range(n_queries))
+    # Each model's picture is embedded once, wherever the model appears; one per model shown.
+    text = path.read_text(encoding="utf-8")
+    pictures = {image["model"]: image["picture"] for image in thumbnails}
+    assert all(image["picture"] == pictures[image["model"]] for image in thumbnails)
+    assert len(set(pictures.values())) == len(pictures) == n_queries
+    assert text.count("data:image/png") == n_queries + len(plots)
+    assert len(document.scripts) == 1  # the one that gives the repeats their source
     # Every result's mark agrees with the labels, under each kind, in rank order.
     labels = evaluation.labels
     for kind in KINDS:
@@ -390,7 +419,6 @@ def test_html_report_embeds_every_picture(example, tmp_path):
     # Every class is linked from the list of classes, worst first by the first kind's FT.
     assert len(document.links) == len(CLASSES)
     assert all(link[1:] in document.ids for link in document.links)
-    text = path.read_text(encoding="utf-8")
     assert "http://" not in text and "https://" not in text  # nothing is fetched
     for name in collection.model_ids:
         assert name in text
@@ -430,8 +458,62 @@ def test_html_report_reads_mesh_and_png_files(tmp_path):
     document = _parse(path)
     thumbnails = [image for image in document.images if "plot" not in image.get("class", "")]
     assert len(thumbnails) == 4 * 2
-    sizes = {_png(image["src"]).shape[:2] for image in thumbnails}
+    sizes = {_png(image["picture"]).shape[:2] for image in thumbnails}
     assert sizes == {(100, 100), (80, 80)}  # rendered here, and the PNG file as it is
+    # The PNG file given for models 1 and 4 is embedded once; so is every other picture.
+    distinct = {image["picture"] for image in thumbnails} | {
+        image["src"] for image in document.images if "plot" in image.get("class", "")
+    }
+    assert path.read_text(encoding="utf-8").count("data:image/png") == len(distinct)
+    assert {image["picture"] for image in thumbnails if image["model"] in ("1", "4")} == {
+        "data:image/png;base64," + base64.b64encode(picture.read_bytes()).decode("ascii")
+    }
+
+
+HOSTILE_NAMES = ['<script>alert("a0")</script>', "a1' onload='x", "b0&amp;</body>", "b1", "c0"]
+
+
+def test_html_report_escapes_names_and_embeds_each_picture_once(tmp_path):
+    evaluation = evaluate({"toy": HAND}, HAND_LABELS)
+    spheres = [ng.icosphere(1), ng.icosphere(2), ng.icosphere(1), ng.icosphere(3), ng.icosphere(2)]
+    path = write_html_report(
+        tmp_path / "hostile.html", evaluation, thumbnails=spheres, names=HOSTILE_NAMES, top_k=2
+    )
+    document = _parse(path)
+    assert len(document.scripts) == 1 and "alert" not in document.scripts[0]
+    thumbnails = [image for image in document.images if image["model"] is not None]
+    assert {image["alt"] for image in thumbnails} == set(HOSTILE_NAMES)
+    # Five models shown, three distinct pictures (the same mesh rendered twice is the same PNG).
+    assert len({image["picture"] for image in thumbnails}) == 3
+    assert path.read_text(encoding="utf-8").count("data:image/png") == 3 + 2
+
+
+def test_html_report_with_its_pictures_in_a_folder(tmp_path):
+    evaluation = evaluate({"toy": HAND}, HAND_LABELS)
+    spheres = [ng.icosphere(1), ng.icosphere(2), ng.icosphere(1), ng.icosphere(3), ng.icosphere(2)]
+    options = dict(thumbnails=spheres, names=HOSTILE_NAMES, top_k=2)
+    inline = _parse(write_html_report(tmp_path / "inline.html", evaluation, **options))
+    page = tmp_path / "my report #1.html"
+    folder = tmp_path / "my report #1_files"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("kept")
+    for _ in range(2):  # the second run replaces the pictures and keeps the other file
+        path = write_html_report(page, evaluation, **options, images="folder")
+    assert path == page
+    document = _parse(page)
+    assert "data:" not in page.read_text(encoding="utf-8") and not document.scripts
+    # One file per distinct picture (three of the five spheres, two plots), and the other file.
+    files = sorted(p.name for p in folder.iterdir())
+    assert "notes.txt" in files and len(files) == 1 + 3 + 2
+    assert len(document.images) == len(inline.images)
+    for image, same in zip(document.images, inline.images, strict=True):
+        assert image["src"].startswith("my%20report%20%231_files/")
+        picture = tmp_path / urllib.parse.unquote(image["src"])
+        assert picture.parent == folder
+        # The same picture as the inline report's, in a file.
+        encoded = base64.b64encode(picture.read_bytes()).decode("ascii")
+        assert encoded == same["picture"].split(",", 1)[1]
+        assert image["alt"] == same["alt"]
 
 
 def test_html_report_of_a_matrix_with_gaps_outside_the_queries(tmp_path):
@@ -520,6 +602,8 @@ def test_bad_inputs(call, match, tmp_path):
         ({"title": None}, "title"),
         ({"thumbnail_size": -1}, "thumbnail_size"),
         ({"path": "report.pdf"}, "path"),
+        ({"images": "zip"}, "images must be 'inline'"),
+        ({"images": "folder", "path": "taken.html"}, "taken_files.*is a file"),
     ],
 )
 def test_bad_report_inputs(options, match, tmp_path):
@@ -532,6 +616,8 @@ def test_bad_report_inputs(options, match, tmp_path):
         fake = tmp_path / "fake.png"
         fake.write_bytes(b"not a png")
         options = {"thumbnails": [fake] + [ng.icosphere(1)] * 4}
+    if options.get("path") == "taken.html":
+        (tmp_path / "taken_files").write_text("a file where the pictures' folder would go")
     path = tmp_path / options.pop("path", "report.html")
     with pytest.raises(retrieval.RetrievalError, match=match):
         write_html_report(path, evaluation, **options)
@@ -548,28 +634,16 @@ window.addEventListener("load", () => {
   const images = Array.from(document.images);
   const loaded = images.filter((i) => i.complete && i.naturalWidth > 0 && i.naturalHeight > 0);
   document.body.setAttribute("data-images", loaded.length + "/" + images.length);
+  document.body.setAttribute("data-sources", new Set(images.map((i) => i.currentSrc)).size);
 });
 </script>
 </body>"""
 
 
-@pytest.mark.slow
-def test_html_report_in_headless_chromium(example, tmp_path):
-    if CHROMIUM is None:
-        if os.environ.get("NODALGRAPH_REQUIRE_BROWSER") == "1":
-            pytest.fail("chromium is required (NODALGRAPH_REQUIRE_BROWSER=1) but not installed")
-        pytest.skip("chromium is not installed (apt-get install chromium)")
-    collection, _, _, evaluation = example
-    report = write_html_report(
-        tmp_path / "report.html",
-        evaluation,
-        thumbnails=list(collection.meshes),
-        names=list(collection.model_ids),
-        top_k=2,
-    )
-    n_images = len(_parse(report).images)
-    # A copy with a script that counts the images the browser decoded (the report has none).
-    probe = tmp_path / "probe.html"
+def _in_chromium(report, tmp_path) -> tuple[str, np.ndarray]:
+    """The DOM of `report` after its load event with `_IMAGE_CHECK` added, and a screenshot."""
+    # A copy beside it (relative URLs stay valid) with a script that counts the decoded images.
+    probe = report.with_name(f"probe-{report.name}")
     probe.write_text(report.read_text(encoding="utf-8").replace("</body>", _IMAGE_CHECK))
     browser = [
         CHROMIUM,
@@ -587,15 +661,40 @@ def test_html_report_in_headless_chromium(example, tmp_path):
         timeout=120,
         check=True,
     ).stdout
-    assert f'data-images="{n_images}/{n_images}"' in dom
-    shot = tmp_path / "shot.png"
+    shot = tmp_path / f"shot-{report.stem}.png"
     subprocess.run(
         [*browser, "--window-size=1200,1600", f"--screenshot={shot}", report.as_uri()],
         capture_output=True,
         timeout=120,
         check=True,
     )
-    image = matplotlib.image.imread(shot)
+    return dom, matplotlib.image.imread(shot)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("images", ["inline", "folder"])
+def test_html_report_in_headless_chromium(images, example, tmp_path):
+    if CHROMIUM is None:
+        if os.environ.get("NODALGRAPH_REQUIRE_BROWSER") == "1":
+            pytest.fail("chromium is required (NODALGRAPH_REQUIRE_BROWSER=1) but not installed")
+        pytest.skip("chromium is not installed (apt-get install chromium)")
+    collection, _, _, evaluation = example
+    report = write_html_report(
+        tmp_path / "report.html",
+        evaluation,
+        thumbnails=list(collection.meshes),
+        names=list(collection.model_ids),
+        top_k=2,
+        images=images,
+    )
+    document = _parse(report)
+    n_images = len(document.images)
+    # Every image decoded, from one source per model shown and per plot.
+    n_sources = len(collection) + 1 + len(KINDS)
+    assert len({image["picture"] for image in document.images}) == n_sources
+    dom, image = _in_chromium(report, tmp_path)
+    assert f'data-images="{n_images}/{n_images}"' in dom
+    assert f'data-sources="{n_sources}"' in dom
     assert image.shape[:2] == (1600, 1200)
     flat = image[..., :3].reshape(-1, 3)
     assert (flat != flat[0]).any(axis=1).mean() > 0.05  # not a blank page
