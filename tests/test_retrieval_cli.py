@@ -295,8 +295,10 @@ def test_evaluate_writes_json_csv_plots_and_html(built, tmp_path, capsys):
     for name in pictures:
         assert (out / "plots" / name).read_bytes().startswith(b"\x89PNG")
     html = (out / "r.html").read_text()
-    # Each of the 6 queries shows its 2 nearest models, as thumbnails.
-    assert html.count("data:image/png;base64,") >= 6 * 2
+    # Each of the 6 queries shows its 2 nearest models, as thumbnails: each model's embedded
+    # once, beside the 2 plots.
+    assert html.count("<img") >= 6 * (1 + 2)
+    assert html.count("data:image/png;base64,") == 6 + 2
     assert "meshes/round_0.off" in html
     written = {line.removeprefix("wrote ") for line in capsys.readouterr().out.splitlines()}
     assert {str(out / name) for name in ("e.json", "e.csv", "r.html")} <= written
