@@ -423,6 +423,12 @@ def write_html_report(
             f"{where}: images='folder' writes the pictures into {str(files)!r}, which is a file; "
             "remove it or choose another path"
         )
+    # The pictures move into an existing folder after the page is written: check it can take them.
+    if images == "folder" and files.is_dir() and not os.access(files, os.W_OK | os.X_OK):
+        raise RetrievalError(
+            f"{where}: images='folder' writes the pictures into {str(files)!r}, which cannot be "
+            "written into; change its permissions or choose another path"
+        )
     evaluated = evaluation.evaluated_queries
     position = {int(q): i for i, q in enumerate(evaluated)}
     shown = _shown_queries(queries, position, where)
