@@ -146,9 +146,9 @@ def _parser() -> Parser:
         ),
         epilog=f"Run '{PROG} COMMAND --help' for the options of each command.",
     )
-    commands = parser.add_subparsers(
-        dest="command", required=True, metavar="COMMAND", parser_class=Parser
-    )
+    # Not required=True: argparse would then report a missing COMMAND before an unknown option
+    # (`nodalgraph-retrieval --bogus` would not name --bogus); `main` checks it after parsing.
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     _index_parser(commands)
     _query_parser(commands)
     _evaluate_parser(commands)
@@ -419,7 +419,10 @@ def main(argv: list[str] | None = None) -> int:
         the index is kept and says which), 2 a bad argument or input (one line on stderr),
         130 interrupted.
     """
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.error("the following arguments are required: COMMAND")
     return args.run(args)
 
 

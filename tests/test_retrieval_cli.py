@@ -412,6 +412,8 @@ def _bad_cases(built, tmp_path: Path) -> list[tuple[list[str], str]]:
     listing_a_missing_file = _write_labels(tmp_path / "labels.csv", [("gone.off", "round")])
     return [
         ([], "the following arguments are required: COMMAND"),
+        (["--bogus"], "unrecognized arguments: --bogus"),
+        (["--bogus", "info", str(index)], "unrecognized arguments: --bogus"),
         (["frobnicate"], "invalid choice: 'frobnicate'"),
         (["index", str(tmp_path / "missing"), new], "'" + str(tmp_path / "missing") + "'"),
         (["index", str(text), new], "is neither a folder nor a .csv file"),
