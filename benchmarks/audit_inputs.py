@@ -91,6 +91,10 @@ OWNERS = {
     "retrieval": "retrieval.metrics",
     "retrieval tools": "retrieval.index / evaluate",
     "read-only (issue 23)": "by attribute",
+    "retrieval query": "retrieval.query",
+    "ann files": "retrieval.query",
+    "retrieval cli": "retrieval.cli",
+    "retrieval cluster": "retrieval.index",
 }
 
 #: Share of the cases each category gets.
@@ -114,6 +118,11 @@ SHARES = {
     "retrieval": 0.15,
     "retrieval tools": 0.06,
     "read-only (issue 23)": 0.03,
+    # Issue 24 (last, on top of --n; at --n 2000 each takes its whole table).
+    "retrieval query": 0.11,
+    "ann files": 0.0125,
+    "retrieval cli": 0.06,
+    "retrieval cluster": 0.007,
 }
 
 RESULTS = ("error", "valid", "refused", "crash", "hang", "leaked", "wrong")
@@ -2674,6 +2683,8 @@ def _checks(ng, params, names, work):
     extra = params.get("extra")
     if kind is None:
         return None
+    if params.get("env24"):
+        return _checks24(ng, kind, names)
     if params.get("env23") and _checks23(ng, kind, names) is not None:
         return _checks23(ng, kind, names)
     if kind == "operator":
@@ -2783,6 +2794,9 @@ def _png_problem(path) -> str | None:
 
 
 def _setup(kind, work: Path, names):
+    if kind == "query":
+        _setup24(names["ng"], work, names)
+        return
     if kind == "index":
         _setup_index(work, names)
         return
@@ -5918,6 +5932,1735 @@ def gen_retrieval_tools(rng, count):
 
 
 # =============================================================================================
+# Issue 24's API: queries (`retrieval.query`, `Searcher`, `QueryResult`), the approximate index
+# files beside a database, the command line `nodalgraph-retrieval`, `build_index` on a Dask
+# scheduler, and the determinism of a query across processes (the 2026-12-21 audit3 run; these
+# categories come last, so the ids of the earlier ones are unchanged).
+
+#: The base of the issue-24 cases, built once a worker process (a labelled collection of six
+#: synthetic models, its index, and an index of hostile file names and labels); each case gets
+#: a copy in its own folder.
+_BASE24: dict = {}
+
+#: The kinds of the audit's index: cheap ones, each with a distance of another metric
+#: (L2 of eigenvalues, chi-squared of histograms, L1 of counts).
+KINDS24 = {"shape_dna": {"n_eigenvalues": 5}, "hks": {}, "nodal_counts": {}}
+
+#: Labels and file names that are SQL, markup, quotes and line breaks.
+HOSTILE_NAMES = [
+    "x'); DROP TABLE models;--.off",
+    "<img src=x onerror=alert(1)>.off",
+    "a\"b'c.off",
+    "line\nbreak.off",
+]
+#: The interrupted ``index`` runs (two kinds from one spectrum a model, every model committed
+#: on its own).
+SIGINT_ARGS = ["--kinds", "shape_dna", "hks", "--max-vertices", "300"]
+
+HOSTILE_LABELS = ["a\"b'c; DROP TABLE models;--", "<script>alert('x')</script>\nsecond line"]
+
+
+def _base24(ng) -> Path:
+    import atexit
+    import csv
+
+    import retrieval
+
+    if "path" in _BASE24:
+        return _BASE24["path"]
+    base = Path(tempfile.mkdtemp(prefix="nodalgraph-audit24-"))
+    atexit.register(shutil.rmtree, base, True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        collection = ng.synthetic_collection(
+            3, random_state=0, classes=["blob", "ellipsoid"], resolution=500
+        )
+        ng.write_collection(collection, base / "coll")
+        retrieval.build_index(base / "coll" / "labels.csv", base / "i.sqlite", kinds=KINDS24)
+        hostile = base / "hostile"
+        hostile.mkdir()
+        sources = sorted((base / "coll" / "meshes").glob("*.off"))[:4]
+        for name, source in zip(HOSTILE_NAMES, sources, strict=True):
+            shutil.copyfile(source, hostile / name)
+        with open(hostile / "labels.csv", "w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["file", "class_name"])
+            for i, name in enumerate(HOSTILE_NAMES):
+                writer.writerow([name, HOSTILE_LABELS[i // 2]])
+        retrieval.build_index(
+            hostile / "labels.csv", base / "h.sqlite", kinds={"shape_dna": {"n_eigenvalues": 5}}
+        )
+    # The reference of the interrupted runs: one uninterrupted run of the command line.
+    subprocess.run(
+        _retrieval_command("module", ["index", "coll/labels.csv", "cli.sqlite", *SIGINT_ARGS]),
+        cwd=base, env=_cli_environ(), capture_output=True, check=True, timeout=600,
+    )  # fmt: skip
+    _BASE24["path"] = base
+    return base
+
+
+def _setup24(ng, work: Path, names=None) -> None:
+    """A copy of the base in `work`, broken files beside it, and the names of the expressions."""
+    import sqlite3
+
+    import retrieval
+
+    base = _base24(ng)
+    shutil.copytree(base, work, dirs_exist_ok=True)
+    meshes = work / "coll" / "meshes"
+    # The copies' models are the copied files: a run from the copied CSV moves an index's root
+    # (nothing is described again: the same paths and contents).
+    _rebuild24(work)
+    retrieval.build_index(
+        work / "hostile" / "labels.csv", work / "h.sqlite", {"shape_dna": {"n_eigenvalues": 5}}
+    )
+    (work / "empty.off").write_bytes(b"")
+    (work / "garbage.off").write_bytes(bytes(range(256)) * 4)
+    (work / "folder.off").mkdir()
+    (work / "garbage.off.gz").write_bytes(gzip.compress(bytes(range(256)) * 4, mtime=0))
+    (work / "notgz.off.gz").write_bytes((meshes / "blob_000.off").read_bytes())
+    (work / "blob.off.gz").write_bytes(
+        gzip.compress((meshes / "blob_000.off").read_bytes(), mtime=0)
+    )
+    (work / "random.sqlite").write_bytes(np.random.default_rng(0).bytes(8192))
+    with sqlite3.connect(work / "foreign.sqlite") as other:
+        other.execute("create table models (id integer, path text)")
+        other.execute("insert into models values (1, 'x')")
+    broken = work / "broken"
+    broken.mkdir()
+    shutil.copyfile(meshes / "blob_000.off", broken / "good.off")
+    (broken / "bad.off").write_bytes(b"OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n")
+    rows = (work / "coll" / "labels.csv").read_text().splitlines()
+    (work / "short_labels.csv").write_text("\n".join(rows[:-1]) + "\n")
+    (work / "other_labels.csv").write_text("file,class_name\nnope.off,a\n")
+    (work / "extra_labels.csv").write_text("\n".join(rows) + "\nmeshes/nope.off,blob\n")
+    # The labels.csv of coll, moved one folder up (paths relative to it must still resolve).
+    (work / "moved_labels.csv").write_text(
+        "\n".join([rows[0]] + [row.replace(",meshes/", ",coll/meshes/") for row in rows[1:]]) + "\n"
+    )
+    (work / "nocolumns.csv").write_text("name,label\nblob_000.off,blob\n")
+    if names is None:
+        return
+    with retrieval.Index(work / "i.sqlite") as index:
+        by_file = {model.file.name: model.id for model in index.models()}
+    names.update(
+        retrieval=retrieval,
+        Q=work / "i.sqlite",
+        H=work / "h.sqlite",
+        F=meshes / "blob_000.off",
+        FID=by_file["blob_000.off"],
+        LAST=max(by_file.values()),
+        IDS=sorted(by_file.values()),
+        DESCRIBED=lambda: _described(ng, work),
+        SD=lambda: _described(ng, work)["shape_dna"],
+        from_descriptors=retrieval.Searcher.from_descriptors,
+        HK=lambda: _described(ng, work)["hks"],
+        sd_edit=lambda values: _dict_edit(
+            _described(ng, work)["shape_dna"].to_dict(), "arrays/values", values
+        ),
+        ICO=ng.icosphere(2),
+        exact=lambda kind="shape_dna", k=5, **kw: retrieval.query(
+            work / "i.sqlite", by_file["blob_000.off"], kind=kind, k=k, **kw
+        ),
+        ann=lambda mode: _ann_tampered(work, names, mode),
+        live=lambda change: _live_searcher(work, names, change),
+        concurrent=lambda: _concurrent_approximate(work),
+        closed_client=_closed_client,
+        deep_json=lambda depth: "[" * depth + "]" * depth,
+    )
+
+
+def _rebuild24(work: Path, add=(), remove=()) -> None:
+    """The audit's index built again from its labels.csv, with rows for copies of blob_001.off
+    named `add` and without the files `remove`."""
+    import retrieval
+
+    labels = work / "coll" / "labels.csv"
+    rows = labels.read_text().splitlines()
+    rows = [row for row in rows if not any(f"meshes/{name}," in row for name in remove)]
+    for name in add:
+        shutil.copyfile(work / "coll" / "meshes" / "blob_001.off", work / "coll" / "meshes" / name)
+        rows.append(f"{Path(name).stem},meshes/{name},blob")
+    labels.write_text("\n".join(rows) + "\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        retrieval.build_index(labels, work / "i.sqlite", KINDS24)
+
+
+def _described(ng, work: Path) -> dict:
+    """``Index.describe`` of blob_000.off by the audit's index (once a worker: the same index)."""
+    import retrieval
+
+    if "described" not in _BASE24:
+        with retrieval.Index(work / "i.sqlite") as index:
+            _BASE24["described"] = index.describe(work / "coll" / "meshes" / "blob_000.off")
+    return dict(_BASE24["described"])
+
+
+def _ann_tampered(work: Path, names, mode: str):
+    """The approximate result for model FID before and after `mode` was done to the files of
+    ``i.sqlite.ann/`` (a graph and its sidecar), each from a new searcher: (before, after)."""
+    import hashlib
+
+    import faiss
+
+    retrieval, fid = names["retrieval"], names["FID"]
+
+    def search():
+        with retrieval.Searcher(
+            work / "i.sqlite", "shape_dna", approximate=True, candidates=2
+        ) as s:
+            return s.search(fid, k=2)
+
+    folder = work / "i.sqlite.ann"
+    if mode == "ann_is_a_file":
+        folder.write_bytes(b"not a folder\n")
+        return None, search()
+    before = search()
+    sidecar_path = sorted(folder.glob("*.json"))[0]
+    graph_path = sidecar_path.with_suffix(".faiss")
+    sidecar = json.loads(sidecar_path.read_text())
+    data = graph_path.read_bytes()
+    rng = np.random.default_rng(0)
+
+    def pair(new: bytes):
+        """A consistent pair: the graph replaced and the sidecar's SHA-256 made to match."""
+        graph_path.write_bytes(new)
+        sidecar["sha256"] = hashlib.sha256(new).hexdigest()
+        sidecar_path.write_text(json.dumps(sidecar))
+
+    dim = faiss.deserialize_index(np.frombuffer(data, dtype=np.uint8)).d
+    n = int(sidecar["key"]["n"])
+    if mode == "graph_truncated":
+        graph_path.write_bytes(data[: len(data) // 2])
+    elif mode == "graph_random":
+        graph_path.write_bytes(rng.bytes(len(data)))
+    elif mode == "graph_empty":
+        graph_path.write_bytes(b"")
+    elif mode == "graph_missing":
+        graph_path.unlink()
+    elif mode == "graph_folder":
+        graph_path.unlink()
+        graph_path.mkdir()
+    elif mode == "sidecar_missing":
+        sidecar_path.unlink()
+    elif mode == "sidecar_garbage":
+        sidecar_path.write_bytes(rng.bytes(300))
+    elif mode == "sidecar_list":
+        sidecar_path.write_text("[1, 2]")
+    elif mode == "sidecar_deep":
+        sidecar_path.write_text("[" * 100000 + "]" * 100000)
+    elif mode == "sidecar_huge_int":
+        sidecar_path.write_text('{"key": ' + "9" * 5000 + "}")
+    elif mode == "sidecar_key_n":
+        sidecar["key"]["n"] = n + 1
+        sidecar_path.write_text(json.dumps(sidecar))
+    elif mode == "sidecar_key_data":
+        sidecar["key"]["data"] = "0" * 64
+        sidecar_path.write_text(json.dumps(sidecar))
+    elif mode == "sidecar_sha":
+        sidecar["sha256"] = "0" * 64
+        sidecar_path.write_text(json.dumps(sidecar))
+    elif mode == "sidecar_sha_nan":
+        sidecar_path.write_text(json.dumps(dict(sidecar, sha256=math.nan)))
+    elif mode == "pair_random":
+        pair(rng.bytes(len(data)))
+    elif mode == "pair_flipped":
+        flipped = bytearray(data)
+        for at in rng.choice(len(flipped), 40, replace=False):
+            flipped[at] ^= 0xFF
+        pair(bytes(flipped))
+    elif mode == "pair_truncated":
+        pair(data[: len(data) // 2])
+    elif mode == "pair_flat_index":
+        other = faiss.IndexFlatL2(dim)
+        other.add(np.zeros((n, dim), dtype=np.float32))
+        pair(faiss.serialize_index(other).tobytes())
+    elif mode == "pair_other_dimension":
+        other = faiss.IndexHNSWFlat(dim + 3, 32)
+        other.add(rng.random((n, dim + 3)).astype(np.float32))
+        pair(faiss.serialize_index(other).tobytes())
+    elif mode == "pair_other_metric":
+        other = faiss.IndexHNSWFlat(dim, 32, faiss.METRIC_INNER_PRODUCT)
+        other.add(rng.random((n, dim)).astype(np.float32))
+        pair(faiss.serialize_index(other).tobytes())
+    elif mode == "pair_other_vectors":
+        other = faiss.IndexHNSWFlat(dim, 32)
+        other.add(rng.random((n, dim)).astype(np.float32) * 1e6)
+        pair(faiss.serialize_index(other).tobytes())
+    elif mode == "pair_bomb":
+        other = faiss.IndexFlatL2(dim)
+        other.add(np.zeros((n, dim), dtype=np.float32))
+        raw = bytearray(faiss.serialize_index(other).tobytes())
+        # IndexFlat: fourcc, d (int32), ntotal (int64), two int64, is_trained, metric (int32),
+        # then the codes as a vector: its uint64 length, claimed here to be 2**50 bytes.
+        raw[4 + 4 + 8 + 8 + 8 + 1 + 4 : 4 + 4 + 8 + 8 + 8 + 1 + 4 + 8] = struct.pack("<Q", 2**50)
+        pair(bytes(raw))
+    elif mode == "stale_more_models":
+        _rebuild24(work, add=["copy.off"])
+    else:
+        raise KeyError(mode)
+    return before, search()
+
+
+def _live_searcher(work: Path, names, change: str):
+    """A searcher made before the index changed, queried after: (its result, a new one's)."""
+    retrieval = names["retrieval"]
+    searcher = retrieval.Searcher(work / "i.sqlite", "shape_dna")
+    meshes = work / "coll" / "meshes"
+    if change == "model_removed":
+        _rebuild24(work, remove=["ellipsoid_002.off"])
+        target = names["FID"]
+    elif change == "mesh_rewritten":
+        shutil.copyfile(meshes / "ellipsoid_000.off", meshes / "blob_000.off")
+        _rebuild24(work)
+        target = meshes / "ellipsoid_001.off"
+    else:
+        raise KeyError(change)
+    old = searcher.search(target, k=10)
+    searcher.close()
+    new = retrieval.query(work / "i.sqlite", target, kind="shape_dna", k=10)
+    return old, new
+
+
+_CONCURRENT_QUERY = """
+import sys, retrieval
+for _ in range(6):
+    with retrieval.Searcher(sys.argv[1], "shape_dna", approximate=True, candidates=2) as s:
+        print(s.search(int(sys.argv[2]), k=2).model_ids.tolist(), flush=True)
+"""
+
+
+def _concurrent_approximate(work: Path):
+    """Two processes querying approximately while this one rebuilds the index with more
+    models (every searcher of theirs meets a stale graph at some point): their exit statuses,
+    the last line of their standard error and the files left in the .ann folder."""
+    import retrieval
+
+    with retrieval.Index(work / "i.sqlite") as index:
+        first = min(model.id for model in index.models())
+    retrieval.Searcher(work / "i.sqlite", "shape_dna", approximate=True).close()
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", _CONCURRENT_QUERY, str(work / "i.sqlite"), str(first)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
+    for i in range(3):
+        _rebuild24(work, add=[f"copy{i}.off"])
+    outcomes = []
+    for proc in procs:
+        out, err = proc.communicate(timeout=120)
+        tail = err.strip().splitlines()[-1] if err.strip() else ""
+        outcomes.append((proc.returncode, tail, out.count("\n")))
+    left = sorted(p.name for p in (work / "i.sqlite.ann").iterdir() if p.suffix == ".part")
+    return outcomes, left
+
+
+def _closed_client():
+    import distributed
+
+    client = distributed.Client(
+        processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0"
+    )
+    client.close()
+    return client
+
+
+def _result_problem(result, retrieval, k=None) -> str | None:
+    if not isinstance(result, retrieval.QueryResult):
+        return f"returned {type(result).__name__}"
+    distances, ids = np.asarray(result.distances), np.asarray(result.model_ids)
+    if not np.isfinite(distances).all():
+        return f"distances not finite: {distances.tolist()[:5]}"
+    if (np.diff(distances) < 0).any():
+        return f"distances not ascending: {distances.tolist()[:5]}"
+    if len(set(ids.tolist())) != len(ids):
+        return "a model twice among the hits"
+    if k is not None and len(ids) > k:
+        return f"{len(ids)} hits for k = {k}"
+    if result.distances.flags.writeable or result.model_ids.flags.writeable:
+        return "a writable array of a QueryResult"
+    try:
+        json.dumps(result.to_dict(), allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        return f"to_dict is not JSON: {exc}"
+    return None
+
+
+def _checks24(ng, kind: str, names):
+    """The checks of the issue-24 expressions, by name."""
+    retrieval = names["retrieval"]
+    if kind == "result":
+        return lambda result, caught: _result_problem(result, retrieval)
+    if kind.startswith(("same:", "ranks:")):
+        ranks_only = kind.startswith("ranks:")
+        reference_expr = kind.partition(":")[2]
+
+        def check(result, caught):
+            problem = _result_problem(result, retrieval)
+            if problem:
+                return problem
+            reference = eval(reference_expr, names)  # noqa: S307 - the audit's own expression
+            if result.model_ids.tolist() != reference.model_ids.tolist():
+                return (
+                    f"ranks {result.model_ids.tolist()}, the reference "
+                    f"{reference.model_ids.tolist()}"
+                )
+            if ranks_only:
+                return None
+            scale = max(float(np.max(reference.distances, initial=0.0)), 1e-300)
+            if np.abs(result.distances - reference.distances).max(initial=0.0) > 1e-12 * scale:
+                return f"distances {result.distances[:3]} vs {reference.distances[:3]}"
+            return None
+
+        return check
+    if kind == "self_first":
+        # A query by an indexed file (or its .gz): the model itself at distance 0 exactly
+        # (Index.describe makes the stored numbers to the bit), then the id query's hits.
+        def check(result, caught):
+            problem = _result_problem(result, retrieval)
+            if problem:
+                return problem
+            if result.model_ids[0] != names["FID"] or result.distances[0] != 0.0:
+                return (
+                    f"first hit model {result.model_ids[0]} at {result.distances[0]!r}, not "
+                    f"the indexed file's model {names['FID']} at 0"
+                )
+            return None
+
+        return check
+    if kind == "include_query":
+
+        def check(result, caught):
+            problem = _result_problem(result, retrieval)
+            if problem:
+                return problem
+            if result.model_ids[0] != names["FID"] or result.distances[0] != 0.0:
+                return "include_query=True does not put the model itself first at distance 0"
+            return None
+
+        return check
+    if kind == "all_models":
+        return lambda result, caught: (
+            _result_problem(result, retrieval)
+            or (
+                None
+                if sorted(result.model_ids.tolist())
+                == [i for i in names["IDS"] if i != names["FID"]]
+                else f"hits {result.model_ids.tolist()} are not every other model"
+            )
+        )
+    if kind == "json_file":
+
+        def check(path, caught):
+            data = json.loads(Path(path).read_text())
+            want = eval("exact()", names).to_dict()  # noqa: S307
+            return None if data == want else "the JSON written differs from to_dict()"
+
+        return check
+    if kind == "ann_same":
+
+        def check(pair, caught):
+            before, after = pair
+            problem = _result_problem(after, retrieval)
+            if problem:
+                return problem
+            if before is None:
+                return None
+            if after.model_ids.tolist() != before.model_ids.tolist() or not np.array_equal(
+                after.distances, before.distances
+            ):
+                return (
+                    f"approximate hits {after.model_ids.tolist()} after the change, "
+                    f"{before.model_ids.tolist()} before (files written by the searcher)"
+                )
+            return None
+
+        return check
+    if kind == "ann_exact":
+        # After the index changed: the approximate result equals the exact one over the
+        # collection as it is now (6 or 7 models, the graph asked for 2 candidates of them).
+        def check(pair, caught):
+            _, after = pair
+            problem = _result_problem(after, retrieval)
+            if problem:
+                return problem
+            exact = retrieval.query(names["Q"], names["FID"], kind="shape_dna", k=2)
+            if after.model_ids.tolist() != exact.model_ids.tolist():
+                return (
+                    f"approximate hits {after.model_ids.tolist()}, the exact search's "
+                    f"{exact.model_ids.tolist()} on the rebuilt index"
+                )
+            return None
+
+        return check
+    if kind == "live":
+
+        def check(pair, caught):
+            old, new = pair
+            for result in pair:
+                problem = _result_problem(result, retrieval)
+                if problem:
+                    return problem
+            # A searcher is a snapshot (it read the descriptors once): the models it returns
+            # may be gone from the index since; only their form is checked.
+            return None
+
+        return check
+    if kind == "concurrent":
+
+        def check(outcome, caught):
+            runs, left = outcome
+            bad = [run for run in runs if run[0] != 0]
+            if bad:
+                return f"a concurrent approximate query ended with exit {bad[0][0]}: {bad[0][1]}"
+            if left:
+                return f"partial files left in the .ann folder: {left[:3]}"
+            return None
+
+        return check
+    if kind == "index_same":
+
+        def check(summary, caught):
+            with retrieval.Index(names["Q"]) as a, retrieval.Index(names["W"] / "c.sqlite") as b:
+                ia, da = a.descriptors("shape_dna")
+                ib, db = b.descriptors("shape_dna")
+                if len(ia) != len(ib) or any(
+                    not np.array_equal(x.arrays["values"], y.arrays["values"])
+                    for x, y in zip(da, db, strict=True)
+                ):
+                    return "the index built here differs from the base index"
+            return None
+
+        return check
+    raise KeyError(kind)
+
+
+QUERY_TABLE = [
+    # The index argument.
+    ("exact()", "valid", [], "result"),
+    ("retrieval.query(str(Q), FID, kind='shape_dna')", "valid", [], "same:exact(k=10)"),
+    ("retrieval.query(retrieval.Index(Q), FID, kind='shape_dna')", "valid", [], "same:exact()"),
+    (
+        "retrieval.query(bytes(str(Q), 'utf-8'), FID, kind='shape_dna')",
+        "either",
+        ["index"],
+        "same:exact()",
+    ),
+    ("retrieval.query(None, FID, kind='shape_dna')", "error", ["index"], None),
+    ("retrieval.query(5, FID, kind='shape_dna')", "error", ["index"], None),
+    ("retrieval.query(ICO, FID, kind='shape_dna')", "error", ["index"], None),
+    ("retrieval.query(W / 'nope.sqlite', FID, kind='shape_dna')", "error", ["nope.sqlite"], None),
+    (
+        "retrieval.query(W, FID, kind='shape_dna')",
+        "error",
+        ["index", "folder", "nodalgraph-audit"],
+        None,
+    ),
+    (
+        "retrieval.query(W / 'random.sqlite', FID, kind='shape_dna')",
+        "error",
+        ["random.sqlite"],
+        None,
+    ),
+    (
+        "retrieval.query(W / 'foreign.sqlite', FID, kind='shape_dna')",
+        "error",
+        ["foreign.sqlite"],
+        None,
+    ),
+    (
+        "retrieval.query(W / 'coll' / 'labels.csv', FID, kind='shape_dna')",
+        "error",
+        ["labels.csv"],
+        None,
+    ),
+    ("retrieval.query(W / 'plain', FID, kind='shape_dna')", "error", ["plain"], None),
+    # kind: a name, unknown, not held, a mapping of weights.
+    ("retrieval.query(Q, FID)", "error", ["fusion", "kind"], None),
+    ("retrieval.query(Q, FID, kind='wks')", "error", ["wks"], None),
+    ("retrieval.query(Q, FID, kind='nope')", "error", ["kind", "nope"], None),
+    ("retrieval.query(Q, FID, kind='')", "error", ["kind"], None),
+    ("retrieval.query(Q, FID, kind=5)", "error", ["kind"], None),
+    ("retrieval.query(Q, FID, kind=None)", "error", ["kind"], None),
+    ("retrieval.query(Q, FID, kind=['shape_dna'])", "error", ["kind"], None),
+    ("retrieval.query(Q, FID, kind=('shape_dna',))", "error", ["kind"], None),
+    ("retrieval.query(Q, FID, kind=b'shape_dna')", "error", ["kind"], None),
+    ("retrieval.query(Q, FID, kind={'shape_dna': 1, 'hks': 2})", "valid", [], "result"),
+    ("retrieval.query(Q, FID, kind={'shape_dna': 1})", "valid", [], "ranks:exact(k=10)"),
+    ("retrieval.query(Q, FID, kind={'shape_dna': 7.5})", "valid", [], "ranks:exact(k=10)"),
+    (
+        "retrieval.query(Q, FID, kind={'shape_dna': np.float32(2)})",
+        "valid",
+        [],
+        "ranks:exact(k=10)",
+    ),
+    ("retrieval.query(Q, FID, kind={'shape_dna': 3})", "valid", [], "ranks:exact(k=10)"),
+    (
+        "retrieval.query(Q, FID, kind={'shape_dna': 1e-300})",
+        "either",
+        ["weight", "shape_dna"],
+        "ranks:exact(k=10)",
+    ),
+    (
+        "retrieval.query(Q, FID, kind={'shape_dna': 5e-324})",
+        "either",
+        ["weight", "shape_dna"],
+        "ranks:exact(k=10)",
+    ),
+    (
+        "retrieval.query(Q, FID, kind={'shape_dna': 1e308, 'hks': 1e308})",
+        "either",
+        ["weight", "shape_dna"],
+        "result",
+    ),
+    ("retrieval.query(Q, FID, kind={'shape_dna': 0})", "error", ["weight", "shape_dna"], None),
+    ("retrieval.query(Q, FID, kind={'shape_dna': -1})", "error", ["weight", "shape_dna"], None),
+    ("retrieval.query(Q, FID, kind={'shape_dna': nan})", "error", ["weight", "shape_dna"], None),
+    ("retrieval.query(Q, FID, kind={'shape_dna': inf})", "error", ["weight", "shape_dna"], None),
+    ("retrieval.query(Q, FID, kind={'shape_dna': True})", "error", ["weight", "shape_dna"], None),
+    (
+        "retrieval.query(Q, FID, kind={'shape_dna': np.True_})",
+        "error",
+        ["weight", "shape_dna"],
+        None,
+    ),
+    ("retrieval.query(Q, FID, kind={'shape_dna': '1'})", "error", ["weight", "shape_dna"], None),
+    ("retrieval.query(Q, FID, kind={'shape_dna': {}})", "error", ["weight", "shape_dna"], None),
+    ("retrieval.query(Q, FID, kind={'shape_dna': None})", "error", ["weight", "shape_dna"], None),
+    (
+        "retrieval.query(Q, FID, kind={'shape_dna': 10**400})",
+        "error",
+        ["weight", "shape_dna"],
+        None,
+    ),
+    ("retrieval.query(Q, FID, kind={'shape_dna': 1 + 1j})", "error", ["weight", "shape_dna"], None),
+    ("retrieval.query(Q, FID, kind={})", "error", ["kind"], None),
+    ("retrieval.query(Q, FID, kind={'fusion': 1})", "error", ["fusion"], None),
+    ("retrieval.query(Q, FID, kind={'nope': 1})", "error", ["nope"], None),
+    ("retrieval.query(Q, FID, kind={'shape_dna': 1, 'wks': 1})", "error", ["wks"], None),
+    ("retrieval.query(Q, FID, kind={5: 1})", "error", ["kind"], None),
+    # parameters.
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', parameters={'n_eigenvalues': 5})",
+        "valid",
+        [],
+        "same:exact(k=10)",
+    ),
+    ("retrieval.query(Q, FID, kind='shape_dna', parameters={})", "valid", [], "same:exact(k=10)"),
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', parameters={'n_eigenvalues': 6})",
+        "error",
+        ["parameters", "n_eigenvalues"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', parameters={'nope': 1})",
+        "error",
+        ["parameters", "nope"],
+        None,
+    ),
+    ("retrieval.query(Q, FID, kind='shape_dna', parameters=5)", "error", ["parameters"], None),
+    ("retrieval.query(Q, FID, kind='shape_dna', parameters='x')", "error", ["parameters"], None),
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', parameters={'n_eigenvalues': nan})",
+        "error",
+        ["parameters", "n_eigenvalues"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, FID, kind={'shape_dna': 1}, "
+        "parameters={'shape_dna': {'n_eigenvalues': 5}})",
+        "valid",
+        [],
+        "ranks:exact(k=10)",
+    ),
+    (
+        "retrieval.query(Q, FID, kind={'shape_dna': 1}, parameters={'hks': {}})",
+        "error",
+        ["parameters", "hks"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, FID, kind={'shape_dna': 1}, parameters={'shape_dna': 5})",
+        "error",
+        ["parameters", "shape_dna"],
+        None,
+    ),
+    # approximate and candidates.
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', approximate=True)",
+        "valid",
+        [],
+        "same:exact(k=10)",
+    ),
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', approximate=np.True_)",
+        "valid",
+        [],
+        "same:exact(k=10)",
+    ),
+    ("retrieval.query(Q, FID, kind='shape_dna', approximate=1)", "error", ["approximate"], None),
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', approximate='yes')",
+        "error",
+        ["approximate"],
+        None,
+    ),
+    ("retrieval.query(Q, FID, kind='shape_dna', approximate=None)", "error", ["approximate"], None),
+    (
+        "retrieval.query(Q, FID, kind={'shape_dna': 1, 'hks': 2}, approximate=True)",
+        "valid",
+        [],
+        "same:retrieval.query(Q, FID, kind={'shape_dna': 1, 'hks': 2})",
+    ),
+    (
+        "retrieval.query(Q, FID, kind='nodal_counts', approximate=True)",
+        "valid",
+        [],
+        "same:exact('nodal_counts', k=10)",
+    ),
+    (
+        "retrieval.query(Q, FID, kind='hks', approximate=True)",
+        "valid",
+        [],
+        "same:exact('hks', k=10)",
+    ),
+    (
+        "retrieval.Searcher(Q, 'shape_dna', approximate=True, candidates=2).search(FID, 2)",
+        "valid",
+        [],
+        "result",
+    ),
+    (
+        "retrieval.Searcher(Q, 'shape_dna', approximate=True, candidates=np.int64(3)).search(FID)",
+        "valid",
+        [],
+        "result",
+    ),
+    (
+        "retrieval.Searcher(Q, 'shape_dna', approximate=True, candidates=10**30).search(FID, 5)",
+        "either",
+        ["candidates"],
+        "same:exact()",
+    ),
+    ("retrieval.Searcher(Q, 'shape_dna', candidates=0)", "error", ["candidates"], None),
+    ("retrieval.Searcher(Q, 'shape_dna', candidates=-1)", "error", ["candidates"], None),
+    ("retrieval.Searcher(Q, 'shape_dna', candidates=2.5)", "error", ["candidates"], None),
+    ("retrieval.Searcher(Q, 'shape_dna', candidates=True)", "error", ["candidates"], None),
+    ("retrieval.Searcher(Q, 'shape_dna', candidates='5')", "error", ["candidates"], None),
+    (
+        "retrieval.Searcher(Q, 'shape_dna', approximate=True).search(FID, candidates=0)",
+        "error",
+        ["candidates"],
+        None,
+    ),
+    (
+        "retrieval.Searcher(Q, 'shape_dna', approximate=True).search(FID, candidates=nan)",
+        "error",
+        ["candidates"],
+        None,
+    ),
+    # k.
+    ("exact(k=np.int64(3))", "valid", [], "result"),
+    ("exact(k=np.uint8(3))", "valid", [], "result"),
+    ("exact(k=10**30)", "valid", [], "all_models"),
+    ("exact(k=2**63 + 5)", "valid", [], "all_models"),
+    ("exact(k=np.uint64(2**64 - 1))", "valid", [], "all_models"),
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', k=10**30, approximate=True)",
+        "valid",
+        [],
+        "all_models",
+    ),
+    ("retrieval.query(Q, FID, kind='shape_dna', k=0)", "error", ["k"], None),
+    ("retrieval.query(Q, FID, kind='shape_dna', k=-1)", "error", ["k"], None),
+    ("retrieval.query(Q, FID, kind='shape_dna', k=2.5)", "error", ["k"], None),
+    ("retrieval.query(Q, FID, kind='shape_dna', k=3.0)", "error", ["k"], None),
+    ("retrieval.query(Q, FID, kind='shape_dna', k=True)", "error", ["k"], None),
+    ("retrieval.query(Q, FID, kind='shape_dna', k='3')", "error", ["k"], None),
+    ("retrieval.query(Q, FID, kind='shape_dna', k=None)", "error", ["k"], None),
+    ("retrieval.query(Q, FID, kind='shape_dna', k=nan)", "error", ["k"], None),
+    ("retrieval.query(Q, FID, kind='shape_dna', k=-10**30)", "error", ["k"], None),
+    # include_query.
+    ("exact(include_query=True)", "valid", [], "include_query"),
+    ("exact(include_query=np.True_)", "valid", [], "include_query"),
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', include_query=1)",
+        "error",
+        ["include_query"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', include_query='yes')",
+        "error",
+        ["include_query"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', include_query=None)",
+        "error",
+        ["include_query"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, FID, kind='shape_dna', include_query=True, approximate=True)",
+        "valid",
+        [],
+        "include_query",
+    ),
+    # Targets: model ids.
+    ("retrieval.query(Q, np.int64(FID), kind='shape_dna', k=5)", "valid", [], "same:exact()"),
+    ("retrieval.query(Q, np.uint8(FID), kind='shape_dna', k=5)", "valid", [], "same:exact()"),
+    ("retrieval.query(Q, 0, kind='shape_dna')", "error", ["target", "0"], None),
+    ("retrieval.query(Q, -1, kind='shape_dna')", "error", ["target", "-1"], None),
+    ("retrieval.query(Q, LAST + 1, kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, 2**63, kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, 2**70, kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, -(2**70), kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, 10**400, kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, np.uint64(2**64 - 1), kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, True, kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, np.True_, kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, float(FID), kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, None, kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, [FID], kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, np.array([FID]), kind='shape_dna')", "error", ["target"], None),
+    (
+        "retrieval.query(Q, np.array(FID), kind='shape_dna')",
+        "either",
+        ["target"],
+        "same:exact(k=10)",
+    ),
+    ("retrieval.query(Q, LAST + 1, kind='shape_dna', approximate=True)", "error", ["target"], None),
+    # Targets: mesh files and meshes.
+    ("retrieval.query(Q, F, kind='shape_dna', k=5)", "valid", [], "self_first"),
+    ("retrieval.query(Q, str(F), kind='shape_dna', k=5)", "valid", [], "self_first"),
+    ("retrieval.query(Q, W / 'blob.off.gz', kind='shape_dna', k=5)", "valid", [], "self_first"),
+    ("retrieval.query(Q, F, kind={'shape_dna': 1, 'hks': 1}, k=5)", "valid", [], "self_first"),
+    ("retrieval.query(Q, F, kind='hks', k=5)", "valid", [], "self_first"),
+    ("retrieval.query(Q, F, kind='shape_dna', k=5, approximate=True)", "valid", [], "self_first"),
+    ("retrieval.query(Q, ng.load_mesh(F), kind='shape_dna', k=5)", "valid", [], "self_first"),
+    ("retrieval.query(Q, W / 'missing.off', kind='shape_dna')", "error", ["missing.off"], None),
+    ("retrieval.query(Q, W / 'empty.off', kind='shape_dna')", "error", ["empty.off"], None),
+    ("retrieval.query(Q, W / 'garbage.off', kind='shape_dna')", "error", ["garbage.off"], None),
+    ("retrieval.query(Q, W / 'folder.off', kind='shape_dna')", "error", ["folder.off"], None),
+    (
+        "retrieval.query(Q, W / 'garbage.off.gz', kind='shape_dna')",
+        "error",
+        ["garbage.off.gz"],
+        None,
+    ),
+    ("retrieval.query(Q, W / 'notgz.off.gz', kind='shape_dna')", "error", ["notgz.off.gz"], None),
+    ("retrieval.query(Q, W / 'plain', kind='shape_dna')", "error", ["plain"], None),
+    ("retrieval.query(Q, W / 'broken' / 'bad.off', kind='shape_dna')", "error", ["bad.off"], None),
+    (
+        "retrieval.query(Q, W / 'coll' / 'labels.csv', kind='shape_dna')",
+        "error",
+        ["labels.csv"],
+        None,
+    ),
+    ("retrieval.query(Q, '', kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, '1', kind='shape_dna')", "error", ["1"], None),
+    ("retrieval.query(Q, b'x.off', kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, Q, kind='shape_dna')", "error", ["i.sqlite"], None),
+    (
+        "retrieval.query(Q, '/proc/self/mem', kind='shape_dna')",
+        "error",
+        ["/proc/self/mem", "mem"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, ng.Mesh(np.zeros((3, 3)) + np.eye(3), [[0, 1, 2]]), kind='shape_dna')",
+        "either",
+        ["target", "mesh"],
+        "result",
+    ),
+    # Targets: descriptors.
+    (
+        "retrieval.query(Q, SD(), kind='shape_dna', k=5)",
+        "valid",
+        [],
+        "self_first",
+    ),
+    ("retrieval.query(Q, DESCRIBED(), kind='shape_dna', k=5)", "valid", [], "self_first"),
+    (
+        "retrieval.query(Q, DESCRIBED(), kind={'shape_dna': 2, 'nodal_counts': 1}, k=5)",
+        "valid",
+        [],
+        "self_first",
+    ),
+    (
+        "retrieval.query(Q, ng.describe(ICO, 'wks'), kind='shape_dna')",
+        "error",
+        ["target", "shape_dna"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, ng.describe(ICO, 'shape_dna', n_eigenvalues=6), kind='shape_dna')",
+        "error",
+        ["target", "n_eigenvalues"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, ng.describe(ICO, 'shape_dna', n_eigenvalues=5, max_vertices=None), "
+        "kind='shape_dna')",
+        "error",
+        ["target", "max_vertices"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, ng.describe(ICO, 'shape_dna', n_eigenvalues=5, max_vertices=5000), "
+        "kind='shape_dna')",
+        "valid",
+        [],
+        "result",
+    ),
+    (
+        "retrieval.query(Q, ng.Descriptor.from_dict(sd_edit([1e300] * 5)), kind='shape_dna')",
+        "either",
+        ["target", "eigenvalues"],
+        "result",
+    ),
+    (
+        "retrieval.query(Q, ng.Descriptor.from_dict(sd_edit([nan] * 5)), kind='shape_dna')",
+        "error",
+        ["eigenvalues"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, ng.Descriptor.from_dict(sd_edit([1.0] * 4)), kind='shape_dna')",
+        "error",
+        ["eigenvalues"],
+        None,
+    ),
+    ("retrieval.query(Q, {}, kind='shape_dna')", "error", ["target"], None),
+    ("retrieval.query(Q, {'shape_dna': 5}, kind='shape_dna')", "error", ["target"], None),
+    (
+        "retrieval.query(Q, {'hks': SD()}, kind='shape_dna', k=5)",
+        "either",
+        ["target"],
+        "self_first",
+    ),
+    # Searcher.from_descriptors.
+    ("retrieval.Searcher.from_descriptors([])", "error", ["descriptors"], None),
+    ("retrieval.Searcher.from_descriptors(iter([]))", "error", ["descriptors"], None),
+    ("retrieval.Searcher.from_descriptors(None)", "error", ["descriptors"], None),
+    ("retrieval.Searcher.from_descriptors('abc')", "error", ["descriptors"], None),
+    (
+        "retrieval.Searcher.from_descriptors(SD())",
+        "error",
+        ["descriptors"],
+        None,
+    ),
+    ("retrieval.Searcher.from_descriptors([None])", "error", ["descriptors"], None),
+    (
+        "retrieval.Searcher.from_descriptors([SD(), 5])",
+        "error",
+        ["descriptors"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD(), HK()])",
+        "error",
+        ["descriptors", "kind"],
+        None,
+    ),
+    (
+        "from_descriptors([SD(), ng.describe(ICO, 'shape_dna', n_eigenvalues=6)])",
+        "error",
+        ["descriptors", "parameters"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 3).search(0, 2)",
+        "valid",
+        [],
+        "result",
+    ),
+    (
+        "from_descriptors((d for d in [HK()] * 3), approximate=True).search(1, 2)",
+        "valid",
+        [],
+        "result",
+    ),
+    (
+        "from_descriptors([SD()], approximate=True).search(0, include_query=True)",
+        "valid",
+        [],
+        "result",
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2, [1, 1])",
+        "error",
+        ["model_ids"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2, [1, True])",
+        "error",
+        ["model_ids"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2, [1.0, 2.0])",
+        "error",
+        ["model_ids"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2, ['a', 'b'])",
+        "error",
+        ["model_ids"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2, [2**64, 1])",
+        "error",
+        ["model_ids"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2, [1])",
+        "error",
+        ["model_ids"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2, 'ab')",
+        "error",
+        ["model_ids"],
+        None,
+    ),
+    (
+        "from_descriptors([SD()] * 2, np.array([7, -3])).search(-3, include_query=True)",
+        "valid",
+        [],
+        "result",
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2, paths=[1, 2])",
+        "error",
+        ["paths"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2, labels=['a'])",
+        "error",
+        ["labels"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2, labels='ab')",
+        "error",
+        ["labels"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2).search(F)",
+        "error",
+        ["target"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2).search(5)",
+        "error",
+        ["target", "5"],
+        None,
+    ),
+    (
+        "retrieval.Searcher.from_descriptors([SD()] * 2).search(ng.describe(ICO, 'hks'))",
+        "error",
+        ["target"],
+        None,
+    ),
+    # A closed searcher, QueryResult and its JSON.
+    (
+        "(lambda s: (s.close(), s.search(F))[1])(retrieval.Searcher(Q, 'shape_dna'))",
+        "error",
+        ["target"],
+        None,
+    ),
+    (
+        "(lambda s: (s.close(), s.search(FID, 5))[1])(retrieval.Searcher(Q, 'shape_dna'))",
+        "valid",
+        [],
+        "same:exact()",
+    ),
+    ("exact().format_table()", "valid", [], None),
+    ("exact().write_json(W / 'r.json')", "valid", [], "json_file"),
+    ("exact().write_json(str(W / 'r.json'))", "valid", [], "json_file"),
+    ("exact().write_json(W)", "error", ["path", "nodalgraph-audit"], None),
+    ("exact().write_json(W / 'plain' / 'r.json')", "error", ["plain"], None),
+    ("exact().write_json(W / 'nope' / 'r.json')", "valid", [], "json_file"),
+    ("exact().write_json(W / 'r.txt')", "error", ["r.txt"], None),
+    ("exact().write_json('/proc/r.json')", "error", ["/proc/r.json"], None),
+    ("exact().write_json('')", "error", ["path"], None),
+    ("exact().write_json(None)", "error", ["path"], None),
+    ("exact().write_json(5)", "error", ["path"], None),
+    ("exact().write_json(W / 'folder.off')", "error", ["folder.off"], None),
+    # Searchers made before the index changed under them.
+    ("live('model_removed')", "valid", [], "live"),
+    ("live('mesh_rewritten')", "valid", [], "live"),
+]
+
+ANN_MODES = [
+    ("graph_truncated", "ann_same"),
+    ("graph_random", "ann_same"),
+    ("graph_empty", "ann_same"),
+    ("graph_missing", "ann_same"),
+    ("graph_folder", "ann_same"),
+    ("sidecar_missing", "ann_same"),
+    ("sidecar_garbage", "ann_same"),
+    ("sidecar_list", "ann_same"),
+    ("sidecar_deep", "ann_same"),
+    ("sidecar_huge_int", "ann_same"),
+    ("sidecar_key_n", "ann_same"),
+    ("sidecar_key_data", "ann_same"),
+    ("sidecar_sha", "ann_same"),
+    ("sidecar_sha_nan", "ann_same"),
+    ("pair_random", "ann_same"),
+    ("pair_flipped", "ann_same"),
+    ("pair_truncated", "ann_same"),
+    ("pair_flat_index", "ann_same"),
+    ("pair_other_dimension", "ann_same"),
+    ("pair_other_metric", "ann_same"),
+    ("pair_other_vectors", "ann_same"),
+    ("pair_bomb", "ann_same"),
+    ("ann_is_a_file", "ann_same"),
+    ("stale_more_models", "ann_exact"),
+]
+ANN_TABLE = [(f"ann({mode!r})", "valid", [], check) for mode, check in ANN_MODES] + [
+    ("concurrent()", "valid", [], "concurrent"),
+]
+
+_BUILD24 = (
+    "retrieval.build_index(W / 'coll' / 'labels.csv', W / 'c.sqlite', "
+    "kinds={'shape_dna': {'n_eigenvalues': 5}}"
+)
+CLUSTER_TABLE = [
+    (_BUILD24 + ", scheduler='')", "error", ["scheduler"], None),
+    (_BUILD24 + ", scheduler='tcp://')", "error", ["scheduler"], None),
+    (_BUILD24 + ", scheduler='http://x')", "error", ["scheduler", "http://x"], None),
+    (
+        _BUILD24 + ", scheduler='tcp://127.0.0.1:1')",
+        "error",
+        ["scheduler", "tcp://127.0.0.1:1"],
+        None,
+    ),
+    (_BUILD24 + ", scheduler='tcp://127.0.0.1:99999')", "error", ["scheduler", "99999"], None),
+    (_BUILD24 + ", scheduler='tcp://[::1')", "error", ["scheduler"], None),
+    (_BUILD24 + ", scheduler='inproc://nope')", "error", ["scheduler"], None),
+    (_BUILD24 + ", scheduler=8786)", "error", ["scheduler"], None),
+    (_BUILD24 + ", scheduler=b'tcp://127.0.0.1:1')", "error", ["scheduler"], None),
+    (_BUILD24 + ", scheduler=True)", "error", ["scheduler"], None),
+    (_BUILD24 + ", scheduler=['tcp://127.0.0.1:1'])", "error", ["scheduler"], None),
+    (_BUILD24 + ", scheduler=closed_client())", "error", ["scheduler", "closed"], None),
+    (_BUILD24 + ", scheduler='tcp://127.0.0.1:1', jobs=2)", "error", ["jobs"], None),
+    (_BUILD24 + ", scheduler=None)", "valid", [], "index_same"),
+]
+
+
+def _expr_cases24(category, table, setup, rng, count, timeout=60.0):
+    cases = _tables23(category, table, None, rng, count)
+    for case in cases:
+        case[3]["env24"] = True
+        case[3]["setup"] = setup
+    return [(g, s, h, p, timeout) for g, s, h, p, _ in cases]
+
+
+def gen_query(rng, count):
+    return _expr_cases24("retrieval query", QUERY_TABLE, "query", rng, count)
+
+
+def gen_ann_files(rng, count):
+    return _expr_cases24("ann files", ANN_TABLE, "query", rng, count, timeout=150.0)
+
+
+def gen_cluster(rng, count):
+    return _expr_cases24("retrieval cluster", CLUSTER_TABLE, "query", rng, count, timeout=90.0)
+
+
+# The command line: (arguments, expected, names the message must name, check of the output).
+# "usage": exit 2 and one line on standard error; "fail": exit 1, one line; "ok": exit 0.
+RETRIEVAL_CLI_CASES = [
+    ([], "usage", ["command"], None),
+    (["nope"], "usage", ["nope"], None),
+    (["--bogus"], "usage", ["--bogus"], None),
+    (["index"], "usage", ["SOURCE"], None),
+    (["index", "coll"], "usage", ["INDEX"], None),
+    (["index", "coll", "n.sqlite", "extra"], "usage", ["extra"], None),
+    (["index", "missing", "n.sqlite", "--kinds", "shape_dna"], "usage", ["missing"], None),
+    (["index", "coll", "n.sqlite", "--kinds", "nope"], "usage", ["--kinds", "nope"], None),
+    (["index", "coll", "n.sqlite", "--kinds"], "usage", ["--kinds"], None),
+    (["index", "coll", "n.sqlite", "--jobs", "0"], "usage", ["--jobs"], None),
+    (["index", "coll", "n.sqlite", "--jobs", "x"], "usage", ["--jobs"], None),
+    (["index", "coll", "n.sqlite", "--jobs", "99999999999999999999"], "usage", ["--jobs"], None),
+    (["index", "coll", "n.sqlite", "--max-vertices", "0"], "usage", ["--max-vertices"], None),
+    (["index", "coll", "n.sqlite", "--timeout", "nan"], "usage", ["--timeout"], None),
+    (["index", "coll", "n.sqlite", "--timeout", "-1"], "usage", ["--timeout"], None),
+    (["index", "coll", "n.sqlite", "--timeout", "1e999"], "usage", ["--timeout"], None),
+    (["index", "coll", "plain", "--kinds", "shape_dna"], "usage", ["plain"], None),
+    (["index", "coll", "random.sqlite", "--kinds", "shape_dna"], "usage", ["random.sqlite"], None),
+    (
+        ["index", "coll", "foreign.sqlite", "--kinds", "shape_dna"],
+        "usage",
+        ["foreign.sqlite"],
+        None,
+    ),
+    (["index", "coll", "coll", "--kinds", "shape_dna"], "usage", ["coll"], None),
+    (["index", "coll", "plain/n.sqlite", "--kinds", "shape_dna"], "usage", ["plain"], None),
+    (
+        ["index", "nocolumns.csv", "n.sqlite", "--kinds", "shape_dna"],
+        "usage",
+        ["nocolumns.csv"],
+        None,
+    ),
+    (["index", "plain", "n.sqlite", "--kinds", "shape_dna"], "usage", ["plain"], None),
+    (["index", "empty.off", "n.sqlite", "--kinds", "shape_dna"], "usage", ["empty.off"], None),
+    (
+        ["index", "coll", "n.sqlite", "--kinds", "shape_dna", "--scheduler", ""],
+        "usage",
+        ["scheduler"],
+        None,
+    ),
+    (
+        ["index", "coll", "n.sqlite", "--kinds", "shape_dna", "--scheduler", "http://x"],
+        "usage",
+        ["scheduler"],
+        None,
+    ),
+    (
+        ["index", "coll", "n.sqlite", "--kinds", "shape_dna", "--scheduler", "tcp://127.0.0.1:1"],
+        "usage",
+        ["scheduler"],
+        None,
+    ),
+    (
+        [
+            "index",
+            "coll",
+            "n.sqlite",
+            "--kinds",
+            "shape_dna",
+            "--jobs",
+            "2",
+            "--scheduler",
+            "tcp://127.0.0.1:1",
+        ],
+        "usage",
+        ["jobs", "scheduler"],
+        None,
+    ),
+    (["index", "broken", "b.sqlite", "--kinds", "shape_dna"], "fail", ["bad.off"], None),
+    (
+        ["index", "hostile/labels.csv", "h2.sqlite", "--kinds", "shape_dna"],
+        "ok",
+        [],
+        "hostile_index",
+    ),
+    (
+        ["index", "coll/labels.csv", "i.sqlite", "--kinds", "shape_dna", "hks", "nodal_counts"],
+        "ok",
+        [],
+        None,
+    ),
+    (["query"], "usage", ["INDEX"], None),
+    (["query", "i.sqlite"], "usage", ["MESH_FILE", "--id"], None),
+    (["query", "i.sqlite", "--id", "1"], "usage", ["--kind", "fusion"], None),
+    (["query", "i.sqlite", "--id", "1", "--kind", "shape_dna"], "ok", [], "table"),
+    (
+        ["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "--json", "-"],
+        "ok",
+        [],
+        "json_stdout",
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "--json", "-", "--approximate"],
+        "ok",
+        [],
+        "json_stdout",
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--fuse", "shape_dna=1", "hks=2", "--json", "-"],
+        "ok",
+        [],
+        "json_stdout",
+    ),
+    (
+        ["query", "i.sqlite", "coll/meshes/blob_000.off", "--kind", "hks", "--json", "-"],
+        "ok",
+        [],
+        "json_stdout",
+    ),
+    (
+        [
+            "query",
+            "i.sqlite",
+            "blob.off.gz",
+            "--kind",
+            "shape_dna",
+            "-k",
+            "99999999999999999999999",
+        ],
+        "ok",
+        [],
+        "table",
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "--json", "r.json"],
+        "ok",
+        [],
+        "json_file",
+    ),
+    (
+        ["query", "i.sqlite", "coll/meshes/blob_000.off", "--id", "1", "--kind", "shape_dna"],
+        "usage",
+        ["MESH_FILE", "--id"],
+        None,
+    ),
+    (["query", "i.sqlite", "--id", "0", "--kind", "shape_dna"], "usage", ["0"], None),
+    (["query", "i.sqlite", "--id", "-1", "--kind", "shape_dna"], "usage", ["--id"], None),
+    (["query", "i.sqlite", "--id", "1.5", "--kind", "shape_dna"], "usage", ["--id"], None),
+    (["query", "i.sqlite", "--id", "x", "--kind", "shape_dna"], "usage", ["--id"], None),
+    (
+        ["query", "i.sqlite", "--id", "99999999999999999999999", "--kind", "shape_dna"],
+        "usage",
+        ["--id", "99999999999999999999999"],
+        None,
+    ),
+    (["query", "i.sqlite", "--id", "1", "--kind", "fusion"], "usage", ["fusion"], None),
+    (["query", "i.sqlite", "--id", "1", "--kind", "wks"], "usage", ["wks"], None),
+    (["query", "i.sqlite", "--id", "1", "--kind", "nope"], "usage", ["--kind", "nope"], None),
+    (
+        ["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "--fuse", "hks=1"],
+        "usage",
+        ["--fuse", "--kind"],
+        None,
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--fuse", "shape_dna=0"],
+        "usage",
+        ["--fuse", "shape_dna"],
+        None,
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--fuse", "shape_dna=nan"],
+        "usage",
+        ["--fuse", "shape_dna"],
+        None,
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--fuse", "shape_dna=inf"],
+        "usage",
+        ["--fuse", "shape_dna"],
+        None,
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--fuse", "shape_dna=1e999"],
+        "usage",
+        ["--fuse", "shape_dna"],
+        None,
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--fuse", "shape_dna"],
+        "usage",
+        ["--fuse", "shape_dna"],
+        None,
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--fuse", "shape_dna=1", "shape_dna=2"],
+        "usage",
+        ["--fuse", "shape_dna"],
+        None,
+    ),
+    (["query", "i.sqlite", "--id", "1", "--fuse", "wks=1"], "usage", ["wks"], None),
+    (["query", "i.sqlite", "--id", "1", "--fuse", "fusion=1"], "usage", ["--fuse", "fusion"], None),
+    (["query", "i.sqlite", "--id", "1", "--fuse"], "usage", ["--fuse"], None),
+    (["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "-k", "0"], "usage", ["-k"], None),
+    (["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "-k", "x"], "usage", ["-k"], None),
+    (["query", "i.sqlite", "missing.off", "--kind", "shape_dna"], "usage", ["missing.off"], None),
+    (["query", "i.sqlite", "empty.off", "--kind", "shape_dna"], "usage", ["empty.off"], None),
+    (["query", "i.sqlite", "garbage.off", "--kind", "shape_dna"], "usage", ["garbage.off"], None),
+    (["query", "i.sqlite", "folder.off", "--kind", "shape_dna"], "usage", ["folder.off"], None),
+    (
+        ["query", "i.sqlite", "garbage.off.gz", "--kind", "shape_dna"],
+        "usage",
+        ["garbage.off.gz"],
+        None,
+    ),
+    (["query", "i.sqlite", "broken/bad.off", "--kind", "shape_dna"], "usage", ["bad.off"], None),
+    (
+        ["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "--json", "plain/r.json"],
+        "usage",
+        ["plain"],
+        None,
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "--json", "r.txt"],
+        "usage",
+        ["r.txt", "--json"],
+        None,
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "--json", "coll"],
+        "usage",
+        ["coll", "--json"],
+        None,
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "--json", "/proc/r.json"],
+        "usage",
+        ["/proc/r.json"],
+        None,
+    ),
+    (
+        ["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "--json", ""],
+        "usage",
+        ["--json"],
+        None,
+    ),
+    (
+        ["query", "missing.sqlite", "--id", "1", "--kind", "shape_dna"],
+        "usage",
+        ["missing.sqlite"],
+        None,
+    ),
+    (
+        ["query", "random.sqlite", "--id", "1", "--kind", "shape_dna"],
+        "usage",
+        ["random.sqlite"],
+        None,
+    ),
+    (
+        ["query", "foreign.sqlite", "--id", "1", "--kind", "shape_dna"],
+        "usage",
+        ["foreign.sqlite"],
+        None,
+    ),
+    (["query", "plain", "--id", "1", "--kind", "shape_dna"], "usage", ["plain"], None),
+    (["query", "coll", "--id", "1", "--kind", "shape_dna"], "usage", ["coll"], None),
+    (["query", "h.sqlite", "--id", "1", "-k", "1", "--json", "-"], "ok", [], "hostile_json"),
+    (["query", "h.sqlite", "--id", "1", "-k", "1"], "ok", [], "hostile_table"),
+    (["info"], "usage", ["INDEX"], None),
+    (["info", "i.sqlite"], "ok", [], "table"),
+    (["info", "i.sqlite", "--json"], "ok", [], "json_stdout"),
+    (["info", "h.sqlite", "--json"], "ok", [], "hostile_info"),
+    (["info", "h.sqlite"], "ok", [], "hostile_table"),
+    (["info", "random.sqlite"], "usage", ["random.sqlite"], None),
+    (["info", "foreign.sqlite"], "usage", ["foreign.sqlite"], None),
+    (["info", "coll"], "usage", ["coll"], None),
+    (["info", "empty.off"], "usage", ["empty.off"], None),
+    (["info", "i.sqlite", "--json", "x"], "usage", ["x"], None),
+    (["evaluate"], "usage", ["INDEX"], None),
+    (["evaluate", "i.sqlite"], "ok", [], "table"),
+    (
+        ["evaluate", "i.sqlite", "--kinds", "shape_dna", "--json", "e.json", "--csv", "e.csv"],
+        "ok",
+        [],
+        None,
+    ),
+    (["evaluate", "i.sqlite", "--kinds", "wks"], "usage", ["wks"], None),
+    (["evaluate", "i.sqlite", "--labels", "moved_labels.csv"], "ok", [], "table"),
+    (
+        ["evaluate", "i.sqlite", "--labels", "short_labels.csv"],
+        "usage",
+        ["--labels", "short_labels.csv"],
+        None,
+    ),
+    (
+        ["evaluate", "i.sqlite", "--labels", "other_labels.csv"],
+        "usage",
+        ["--labels", "other_labels.csv"],
+        None,
+    ),
+    (
+        ["evaluate", "i.sqlite", "--labels", "extra_labels.csv"],
+        "usage",
+        ["--labels", "extra_labels.csv"],
+        None,
+    ),
+    (
+        ["evaluate", "i.sqlite", "--labels", "nocolumns.csv"],
+        "usage",
+        ["--labels", "nocolumns.csv"],
+        None,
+    ),
+    (
+        ["evaluate", "i.sqlite", "--labels", "random.sqlite"],
+        "usage",
+        ["--labels", "random.sqlite"],
+        None,
+    ),
+    (
+        ["evaluate", "i.sqlite", "--labels", "missing.csv"],
+        "usage",
+        ["--labels", "missing.csv"],
+        None,
+    ),
+    (["evaluate", "i.sqlite", "--plots", "plain"], "usage", ["--plots", "plain"], None),
+    (["evaluate", "i.sqlite", "--plots", "plain/sub"], "usage", ["--plots", "plain"], None),
+    (["evaluate", "i.sqlite", "--html", "/proc/r.html"], "usage", ["--html", "/proc/r.html"], None),
+    (["evaluate", "i.sqlite", "--html", "plain/r.html"], "usage", ["--html", "plain"], None),
+    (["evaluate", "i.sqlite", "--html", "coll"], "usage", ["--html", "coll"], None),
+    (["evaluate", "i.sqlite", "--html", "r.txt"], "usage", ["--html", "r.txt"], None),
+    (["evaluate", "i.sqlite", "--json", "-"], "usage", ["--json"], None),
+    (["evaluate", "i.sqlite", "--top-k", "0"], "usage", ["--top-k"], None),
+    (["evaluate", "random.sqlite"], "usage", ["random.sqlite"], None),
+    (["evaluate", "h.sqlite", "--html", "h.html"], "ok", [], "hostile_html"),
+    (["demo", "--out", "plain"], "usage", ["--out", "plain"], None),
+    (["demo", "--per-class", "1"], "usage", ["--per-class"], None),
+    (["demo", "--classes", "nope"], "usage", ["--classes", "nope"], None),
+    (["demo", "--jobs", "0"], "usage", ["--jobs"], None),
+]
+
+
+def gen_retrieval_cli(rng, count):
+    table = RETRIEVAL_CLI_CASES
+    if count < len(table):
+        table = [table[i] for i in sorted(rng.choice(len(table), count, replace=False))]
+    cases = []
+    for args, expect, names, check in table:
+        form = "script" if rng.random() < 0.5 else "module"
+        shown = "nodalgraph-retrieval" if form == "script" else "python -m retrieval"
+        summary = shown + " " + " ".join(repr(a) if a == "" or " " in a else a for a in args)
+        params = {
+            "args": args,
+            "expect": expect,
+            "names": names,
+            "check": check,
+            "form": form,
+            "memory": 6 << 30,
+        }
+        group = f"retrieval cli: {' '.join(repr(a) if a == '' else a for a in args)}"
+        cases.append((group, summary, "retrieval_cli", params, 120.0))
+    cases += [
+        (
+            f"retrieval cli: index interrupted by SIGINT after {delay} s",
+            f"nodalgraph-retrieval index coll/labels.csv s.sqlite, SIGINT at {delay} s, resumed",
+            "retrieval_sigint",
+            {"delay": delay, "memory": 6 << 30},
+            200.0,
+        )
+        for delay in (0.3, 1.0, 2.0, 3.0, 4.5, 6.0)
+    ]
+    cases += [
+        (
+            f"retrieval cli: the same query in two processes ({' '.join(extra)})",
+            "python -m retrieval query i.sqlite twice: " + " ".join(extra),
+            "retrieval_twice",
+            {"extra": extra, "memory": 6 << 30},
+            120.0,
+        )
+        for extra in (
+            ["--id", "1", "--kind", "shape_dna"],
+            ["--id", "2", "--kind", "hks", "--approximate"],
+            ["--id", "3", "--fuse", "shape_dna=1", "hks=1", "nodal_counts=1", "--approximate"],
+            ["coll/meshes/ellipsoid_001.off", "--kind", "nodal_counts"],
+        )
+    ]
+    return cases
+
+
+def _retrieval_command(form: str, args) -> list:
+    if form == "script":
+        exe = shutil.which("nodalgraph-retrieval") or str(
+            Path(sys.executable).with_name("nodalgraph-retrieval")
+        )
+        return [exe, *args]
+    return [sys.executable, "-m", "retrieval", *args]
+
+
+def _cli_output_problem(check, out: str, work: Path) -> str | None:
+    if check is None:
+        return None
+    if check == "table":
+        return None if out.strip() else "nothing on standard output"
+    if check in ("json_stdout", "hostile_json", "hostile_info"):
+        try:
+            data = json.loads(out)
+        except ValueError as exc:
+            return f"standard output is not JSON ({exc}): {_short(out, 80)!r}"
+        if check == "hostile_json":
+            labels = [hit.get("label") for hit in data.get("hits", [])]
+            if not set(labels) <= set(HOSTILE_LABELS):
+                return f"labels read back {labels}, written {HOSTILE_LABELS}"
+        if check == "hostile_info":
+            text = json.dumps(data)
+            if not all(json.dumps(label)[1:-1] in text for label in HOSTILE_LABELS):
+                return "info --json does not give the labels as written"
+        return None
+    if check == "json_file":
+        try:
+            json.loads((work / "r.json").read_text())
+        except (OSError, ValueError) as exc:
+            return f"r.json: {exc}"
+        return None
+    if check == "hostile_table":
+        # A label's line break must not start a line of its own that looks like a result.
+        if "\nsecond line" in out or "\nbreak.off" in out:
+            return "a label's line break printed raw: the table has a line that is no row"
+        return None
+    if check == "hostile_html":
+        page = (work / "h.html").read_text(encoding="utf-8")
+        raw = [text for text in ("<script>alert(", "<img src=x onerror") if text in page]
+        return f"the report holds {raw} unescaped" if raw else None
+    if check == "hostile_index":
+        import sqlite3
+
+        with sqlite3.connect(work / "h2.sqlite") as db:
+            tables = {r[0] for r in db.execute("select name from sqlite_master")}
+        return None if "models" in tables else "the models table is gone"
+    raise KeyError(check)
+
+
+def _cli_verdict(proc, params, work: Path, before: set):
+    rc, err, out = proc.returncode, proc.stderr, proc.stdout
+    if rc < 0:
+        return "crash", f"killed by {signal.Signals(-rc).name}"
+    tail = _short(err.strip().splitlines()[-1] if err.strip() else "", 140)
+    if "Traceback" in err:
+        return "leaked", f"exit {rc} with a traceback: {tail}"
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(("usage:", " "))]
+    expect = params["expect"]
+    if expect == "ok":
+        if rc != 0:
+            return "refused", f"exit {rc}: {tail}"
+        problem = _cli_output_problem(params.get("check"), out, work)
+        if problem:
+            return "wrong", problem
+        return "valid", f"exit 0: {_short(out.strip().splitlines()[0] if out.strip() else '', 80)}"
+    if rc == 0:
+        return "wrong", f"exit 0 for a run that should fail (stderr: {tail!r})"
+    want = 2 if expect == "usage" else 1
+    if rc != want:
+        return "leaked", f"exit {rc}, not {want}: {tail}"
+    if len(lines) != 1:
+        return "leaked", f"exit {rc} with {len(lines)} message lines on stderr: {tail}"
+    if params["names"] and not any(n.lower() in lines[0].lower() for n in params["names"]):
+        return "leaked", f"exit {rc}, message names none of {params['names']}: {tail}"
+    left = sorted(
+        str(p.relative_to(work))
+        for p in set(work.rglob("*")) - before
+        if not p.name.endswith(("-wal", "-shm"))
+    )
+    if expect == "usage" and left:
+        return "wrong", f"exit {rc} ({tail}) but left {left[:4]} behind"
+    return "error", f"exit {rc}: {tail}"
+
+
+def _cli_environ():
+    return dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+
+
+def run_retrieval_cli(ng, judge, params, work: Path):
+    (work / "plain").write_bytes(b"a regular file\n")
+    _setup24(ng, work)
+    before = set(work.rglob("*"))
+    cmd = _retrieval_command(params["form"], params["args"])
+    try:
+        proc = subprocess.run(
+            cmd, cwd=work, env=_cli_environ(), capture_output=True, text=True,
+            timeout=params["timeout"],
+        )  # fmt: skip
+    except subprocess.TimeoutExpired:
+        return "hang", f"no exit within {params['timeout']:.0f} s"
+    return _cli_verdict(proc, params, work, before)
+
+
+def _index_content(path: Path):
+    """Every model (file, hash, counts, label) and descriptor of an index, for comparing runs."""
+    import retrieval
+
+    with retrieval.Index(path) as index:
+        models = sorted(
+            (m.path, m.sha256, m.n_vertices, m.n_faces, m.label) for m in index.models()
+        )
+        by_id = {m.id: m.path for m in index.models()}
+        descriptors = {}
+        for kind in ("shape_dna", "hks"):
+            ids, values = index.descriptors(kind)
+            descriptors[kind] = sorted(
+                (by_id[int(i)], json.dumps(d.to_dict(), sort_keys=True))
+                for i, d in zip(ids, values, strict=True)
+            )
+        failures = len(index.failures())
+    return models, descriptors, failures
+
+
+def run_retrieval_sigint(ng, judge, params, work: Path):
+    """``index`` interrupted by SIGINT after `delay` seconds: exit 130 and one line (or 0 if it
+    ended first), then resumed to the same content as the base index's uninterrupted run."""
+    _setup24(ng, work)
+    args = ["index", "coll/labels.csv", "s.sqlite", *SIGINT_ARGS]
+    cmd = _retrieval_command("module", args)
+    # SIGINT's default action, whatever this process inherited (a shell's background job has
+    # it ignored, and Python keeps an ignored SIGINT ignored).
+    proc = subprocess.Popen(
+        cmd, cwd=work, env=_cli_environ(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
+    time.sleep(params["delay"])
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, err = proc.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        return "hang", "no exit within 120 s of SIGINT"
+    rc = proc.returncode
+    tail = _short(err.strip().splitlines()[-1] if err.strip() else "", 140)
+    if rc < 0:
+        return "crash", f"killed by {signal.Signals(-rc).name} (SIGINT at {params['delay']} s)"
+    if "Traceback" in err:
+        return "leaked", f"exit {rc} with a traceback after SIGINT: {tail}"
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    if rc not in (0, 130):
+        return "leaked", f"exit {rc} after SIGINT, not 130: {tail}"
+    if rc == 130 and len(lines) != 1:
+        return "leaked", f"exit 130 with {len(lines)} lines on stderr: {tail}"
+    interrupted = rc == 130
+    if (work / "s.sqlite").exists():
+        try:
+            _index_content(work / "s.sqlite")
+        except Exception as exc:  # noqa: BLE001 - any failure to read the interrupted index
+            return "wrong", f"the interrupted index cannot be read: {type(exc).__name__}: {exc}"
+    again = subprocess.run(
+        cmd, cwd=work, env=_cli_environ(), capture_output=True, text=True, timeout=150
+    )
+    if again.returncode != 0:
+        return "wrong", f"the resumed run exits {again.returncode}: {_short(again.stderr, 140)}"
+    # The reference: the base's uninterrupted run of the same command (the same relative paths).
+    if _index_content(work / "s.sqlite") != _index_content(work / "cli.sqlite"):
+        return "wrong", "the resumed index differs from an uninterrupted run's"
+    how = "exit 130, one line" if interrupted else "finished before the signal"
+    return "valid", f"{how}; resumed: {again.stdout.strip().splitlines()[0]}"
+
+
+def run_retrieval_twice(ng, judge, params, work: Path):
+    """The same query, ``--json -``, in two processes (the second with a fresh .ann folder
+    built again): the outputs must be the same bytes."""
+    _setup24(ng, work)
+    cmd = _retrieval_command("module", ["query", "i.sqlite", *params["extra"], "--json", "-"])
+    outputs = []
+    for _ in range(2):
+        shutil.rmtree(work / "i.sqlite.ann", ignore_errors=True)
+        proc = subprocess.run(
+            cmd, cwd=work, env=_cli_environ(), capture_output=True, text=True, timeout=100
+        )
+        if proc.returncode != 0:
+            return "refused", f"exit {proc.returncode}: {_short(proc.stderr, 140)}"
+        outputs.append(proc.stdout)
+    if outputs[0] != outputs[1]:
+        return "wrong", "two processes print different results for the same query"
+    hits = json.loads(outputs[0])["hits"]
+    return "valid", f"the same {len(hits)} hits, to the byte"
+
+
+# =============================================================================================
 # Dispatch, the worker loop and the pool.
 
 HANDLERS = {
@@ -5934,6 +7677,9 @@ HANDLERS = {
     "retrieval_random": run_retrieval_random,
     "critical_random": run_critical_random,
     "graph_random": run_graph_random,
+    "retrieval_cli": run_retrieval_cli,
+    "retrieval_sigint": run_retrieval_sigint,
+    "retrieval_twice": run_retrieval_twice,
 }
 
 GENERATORS = {
@@ -5955,6 +7701,10 @@ GENERATORS = {
     "retrieval": gen_retrieval,
     "retrieval tools": gen_retrieval_tools,
     "read-only (issue 23)": gen_readonly23,
+    "retrieval query": gen_query,
+    "ann files": gen_ann_files,
+    "retrieval cli": gen_retrieval_cli,
+    "retrieval cluster": gen_cluster,
 }
 
 
