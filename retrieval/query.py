@@ -74,6 +74,12 @@ _ANN_FORMAT = 3
 _KINDS = tuple(kind for kind in ng.DESCRIPTOR_KINDS if kind != "fusion")
 
 
+def _printable(text: str) -> str:
+    """`text` with its control characters escaped (a line break in a label or a file name, both
+    legal, would otherwise start a line of the table that is no row)."""
+    return "".join(char if char.isprintable() else repr(char)[1:-1] for char in text)
+
+
 def _read_only(array: np.ndarray) -> np.ndarray:
     array.flags.writeable = False
     return array
@@ -165,13 +171,20 @@ class QueryResult:
         return "fusion " + " + ".join(f"{weight:g} {kind}" for kind, weight in self.kind.items())
 
     def format_table(self) -> str:
-        """A terminal table: a heading line, then rank, distance, model id, label and path.
+        """A terminal table: a heading line, then rank, distance, model id, label and path
+        (control characters escaped, so that each hit is one line).
 
         Lines end with ``"\\n"``.
         """
         search = "approximate" if self.approximate else "exact"
         rows = [
-            (str(hit.rank), f"{hit.distance:.6g}", str(hit.model_id), hit.label or "", hit.path)
+            (
+                str(hit.rank),
+                f"{hit.distance:.6g}",
+                str(hit.model_id),
+                _printable(hit.label or ""),
+                _printable(hit.path) if hit.path is not None else None,
+            )
             for hit in self.hits
         ]
         header = ("rank", "distance", "model", "label", "path")
@@ -185,7 +198,10 @@ class QueryResult:
             ]
             return "  ".join([*parts, cells[4] or ""]).rstrip() + "\n"
 
-        text = f"{self.target}: {len(self.hits)} nearest by {self._kind_text()} ({search})\n"
+        text = (
+            f"{_printable(self.target)}: {len(self.hits)} nearest by {self._kind_text()} "
+            f"({search})\n"
+        )
         text += line(header)
         return text + "".join(line(row) for row in rows)
 
@@ -250,15 +266,15 @@ def _check_weights(kind: Mapping) -> dict:
             raise RetrievalError(
                 f"kind: a fusion's weights name kinds among {', '.join(_KINDS)}, got {name!r}"
             )
-        if (
-            isinstance(weight, bool | np.bool_)
-            or not isinstance(weight, Real)
-            or not (math.isfinite(float(weight)) and float(weight) > 0)
-        ):
+        try:
+            value = float(weight) if isinstance(weight, Real) else math.nan
+        except OverflowError:  # an int beyond float's range
+            value = math.inf
+        if isinstance(weight, bool | np.bool_) or not (math.isfinite(value) and value > 0):
             raise RetrievalError(
                 f"kind: the weight of {name!r} must be a finite number > 0, got {weight!r}"
             )
-        weights[name] = float(weight)
+        weights[name] = value
     return weights
 
 
@@ -919,7 +935,7 @@ class _AnnIndex:
         embedding = self._embed(features)
         self.n = len(embedding)
         key = self._key(searcher, embedding)
-        self.graph = None if folder is None else self._read(folder, key)
+        self.graph = None if folder is None else self._read(folder, key, embedding)
         if self.graph is None:
             self.graph = self._build(embedding)
             if folder is not None:
@@ -990,13 +1006,17 @@ class _AnnIndex:
                 faiss.omp_set_num_threads(threads)
         return graph
 
-    def _read(self, folder: Path, key: dict):
+    def _read(self, folder: Path, key: dict, embedding: np.ndarray):
         """The stored graph if its sidecar records this very key and the SHA-256 of the bytes
-        read; None otherwise (missing, stale or tampered: it is rebuilt)."""
+        read, and the graph is an HNSW graph of this metric over this very embedding; None
+        otherwise (missing, stale or tampered: it is rebuilt). The SHA-256 only catches damage:
+        whoever can write the folder can write a matching pair, so the graph's type, metric and
+        stored vectors are checked too (faiss validates the neighbour lists as it reads them);
+        then a graph read from the folder can only change which candidates are re-ranked."""
         try:
             recorded = json.loads((folder / f"{key['name']}.json").read_text(encoding="utf-8"))
             data = (folder / f"{key['name']}.faiss").read_bytes()
-        except (OSError, ValueError):
+        except (OSError, ValueError, RecursionError):
             return None
         if not isinstance(recorded, dict) or recorded.get("key") != key:
             return None
@@ -1006,7 +1026,16 @@ class _AnnIndex:
             graph = self.faiss.deserialize_index(np.frombuffer(data, dtype=np.uint8))
         except RuntimeError:
             return None
-        return graph if graph.ntotal == self.n else None
+        metric = self.faiss.METRIC_L1 if self.metric == "l1" else self.faiss.METRIC_L2
+        if (
+            type(graph) is not self.faiss.IndexHNSWFlat
+            or graph.metric_type != metric
+            or graph.d != embedding.shape[1]
+            or graph.ntotal != self.n
+            or not np.array_equal(graph.storage.reconstruct_n(0, self.n), embedding)
+        ):
+            return None
+        return graph
 
     def _write(self, folder: Path, key: dict) -> None:
         data = self.faiss.serialize_index(self.graph).tobytes()

@@ -4,6 +4,7 @@ results as values and JSON, the approximate search and its persisted index, bad 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import shutil
 import sys
@@ -177,6 +178,22 @@ def test_results_are_frozen_values_with_a_table_and_a_json_round_trip(index, tmp
         result.write_json(tmp_path / "result.txt")
 
 
+def test_the_table_escapes_line_breaks_of_labels_and_paths(index):
+    ids, descriptors = index.descriptors("shape_dna")
+    searcher = retrieval.Searcher.from_descriptors(
+        descriptors,
+        ids,
+        paths=[f"dir\nname_{i}.off" for i in ids],
+        labels=["a\tb\nc"] * len(ids),
+    )
+    result = searcher.search(int(ids[0]), k=3)
+    table = result.format_table().splitlines()
+    assert len(table) == 2 + len(result.hits)
+    assert all(line.split()[3:] == ["a\\tb\\nc", f"dir\\nname_{hit.model_id}.off"]
+               for line, hit in zip(table[2:], result.hits, strict=True))  # fmt: skip
+    assert result.hits[0].label == "a\tb\nc"  # the values themselves are kept
+
+
 def test_a_searcher_opens_an_index_file_and_closes_it(indexed):
     with retrieval.Searcher(indexed[0], "shape_dna") as searcher:
         assert len(searcher) == 6
@@ -323,6 +340,42 @@ def test_the_approximate_index_is_kept_rebuilt_when_stale_and_never_trusted(inde
     old.close()
 
 
+def test_a_crafted_graph_beside_the_index_is_rebuilt_not_used(indexed, tmp_path):
+    # The sidecar's SHA-256 made to match: graphs of other vectors, of another width, of
+    # another type, and a sidecar nested too deep for json are all rebuilt.
+    import faiss
+
+    path = tmp_path / "index.sqlite"
+    shutil.copyfile(indexed[0], path)
+
+    def search():
+        with retrieval.Searcher(path, "shape_dna", approximate=True, candidates=2) as searcher:
+            return searcher.search(1, k=2)
+
+    before = search()
+    assert before.hits == retrieval.query(path, 1, kind="shape_dna", k=2).hits
+    sidecar_path = next((tmp_path / "index.sqlite.ann").glob("*.json"))
+    graph_path = sidecar_path.with_suffix(".faiss")
+    sidecar = json.loads(sidecar_path.read_text())
+    graph = faiss.deserialize_index(np.frombuffer(graph_path.read_bytes(), dtype=np.uint8))
+    n, d = graph.ntotal, graph.d
+    rng = np.random.default_rng(0)
+    other_vectors = faiss.IndexHNSWFlat(d, 32)
+    other_vectors.add(rng.random((n, d)).astype(np.float32) * 1e6)
+    other_width = faiss.IndexHNSWFlat(d + 3, 32)
+    other_width.add(rng.random((n, d + 3)).astype(np.float32))
+    flat = faiss.IndexFlatL2(d)
+    flat.add(np.zeros((n, d), dtype=np.float32))
+    for crafted in (other_vectors, other_width, flat):
+        data = faiss.serialize_index(crafted).tobytes()
+        graph_path.write_bytes(data)
+        sidecar_path.write_text(json.dumps(dict(sidecar, sha256=hashlib.sha256(data).hexdigest())))
+        assert search() == before
+        assert graph_path.read_bytes() != data  # built again and kept
+    sidecar_path.write_text("[" * 100_000 + "]" * 100_000)
+    assert search() == before
+
+
 def test_a_missing_faiss_is_a_clear_error(index, monkeypatch):
     monkeypatch.setitem(sys.modules, "faiss", None)
     with pytest.raises(retrieval.RetrievalError, match="pip install nodalgraph\\[ann\\]"):
@@ -346,6 +399,7 @@ def test_bad_searchers_raise_one_retrieval_error(index, tmp_path):
         (({"hks": float("nan")},), {}, "finite number > 0"),
         (({"hks": True},), {}, "finite number > 0"),
         (({"hks": "1"},), {}, "finite number > 0"),
+        (({"hks": 10**400},), {}, "finite number > 0"),
         (("shape_dna",), {"parameters": {"n_eigenvalues": 99}}, "0 'shape_dna' parameter sets"),
         (("shape_dna",), {"parameters": 5}, "parameters: expected a mapping"),
         (({"hks": 1.0},), {"parameters": {"shape_dna": {}}}, "not kinds of the fusion"),
