@@ -650,7 +650,14 @@ class Searcher:
             rows = self._ann.candidates(features, max(candidates, wanted))
         else:
             rows = None
-        distances = self._distances(features, rows)
+        with np.errstate(over="ignore"):  # an overflow is refused just below
+            distances = self._distances(features, rows)
+        if not np.isfinite(distances).all():
+            # Both matrices are finite: only finite weights whose products overflow come here.
+            raise RetrievalError(
+                f"kind: the weights {self._kind_name()} make distances overflow float64; give "
+                "smaller weights (only their ratios change the ranking)"
+            )
         ids = self.model_ids if rows is None else self.model_ids[rows]
         if excluded is not None:
             keep = ids != excluded

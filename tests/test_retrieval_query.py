@@ -420,6 +420,7 @@ def test_bad_searchers_raise_one_retrieval_error(index, tmp_path):
 def test_bad_queries_raise_one_retrieval_error(index, tmp_path):
     searcher = retrieval.Searcher(index, "shape_dna")
     fusion = retrieval.Searcher(index, "fusion")
+    huge = retrieval.Searcher(index, {"shape_dna": 1e308, "hks": 1e308})
     model = index.models()[0]
     other = ng.describe(ng.load_mesh(model.file), "shape_dna", n_eigenvalues=12)
     stored_fusion = index.descriptors("fusion")[1][0]
@@ -447,6 +448,7 @@ def test_bad_queries_raise_one_retrieval_error(index, tmp_path):
         (searcher, (1,), {"k": True}, "k: expected an integer"),
         (searcher, (1,), {"include_query": 1}, "include_query: expected True or False"),
         (searcher, (ng.icosphere(0),), {}, "target: cannot describe it"),
+        (huge, (1,), {}, "make distances overflow float64"),
     ]
     for which, args, keywords, match in cases:
         with pytest.raises(retrieval.RetrievalError, match=match):
