@@ -39,6 +39,21 @@ and invariance to renumbering, rigid motion with scaling and eigenvector signs),
 brute-force evaluation of the PSB definitions), ``retrieval tools`` (evaluate, its plots and
 report, build_index and Index on broken files) and ``read-only (issue 23)``.
 
+Issue 24's API has four more, run last: ``retrieval query`` (``retrieval.query``, ``Searcher``
+with every argument, ``Searcher.from_descriptors``, ``QueryResult.write_json``; oracles: a fusion of
+one kind ranks as the kind, an indexed file is its own model at distance 0, ``include_query``,
+``k`` beyond the collection returns every other model, approximate equals exact on six models),
+``ann files`` (the graph and sidecar of ``<index>.ann/`` truncated, random, missing, a folder,
+nested 100,000 deep, and replaced by a *consistent* crafted pair of other vectors, width, metric
+or type, or a vector length of 2**50; a stale graph; two processes querying approximately while
+the index is rebuilt; each against the result before the change), ``retrieval cli``
+(``nodalgraph-retrieval`` and ``python -m retrieval`` in subprocesses: every subcommand with
+missing, extra and invalid arguments, foreign and random files, file names and labels of SQL,
+markup, quotes and line breaks; ``index`` interrupted by SIGINT at six moments and resumed
+against an uninterrupted run; the same query, exact and approximate, in two processes to the
+byte) and ``retrieval cluster`` (``build_index(scheduler=...)`` with bad addresses, a closed
+``Client``, ``jobs`` beside it).
+
 The references are deliberately independent of the library: the files are written here from known
 arrays and parsed back by strict readers of exactly the subset written (``_ref_off``, ...), the
 metrics are recomputed by brute force over all pairs of faces, the eigenvalues by dense LAPACK on
@@ -6823,19 +6838,19 @@ QUERY_TABLE = [
     (
         "retrieval.query(Q, ng.Descriptor.from_dict(sd_edit([1e300] * 5)), kind='shape_dna')",
         "either",
-        ["target", "eigenvalues"],
+        ["target", "values"],
         "result",
     ),
     (
         "retrieval.query(Q, ng.Descriptor.from_dict(sd_edit([nan] * 5)), kind='shape_dna')",
         "error",
-        ["eigenvalues"],
+        ["values"],
         None,
     ),
     (
         "retrieval.query(Q, ng.Descriptor.from_dict(sd_edit([1.0] * 4)), kind='shape_dna')",
         "error",
-        ["eigenvalues"],
+        ["values"],
         None,
     ),
     ("retrieval.query(Q, {}, kind='shape_dna')", "error", ["target"], None),
@@ -7438,15 +7453,25 @@ def gen_retrieval_cli(rng, count):
         }
         group = f"retrieval cli: {' '.join(repr(a) if a == '' else a for a in args)}"
         cases.append((group, summary, "retrieval_cli", params, 120.0))
+    # SIGINT at a time after the start (the first two land in Python's imports), or after the
+    # index file appeared (the run is describing: every model is committed on its own).
     cases += [
         (
-            f"retrieval cli: index interrupted by SIGINT after {delay} s",
-            f"nodalgraph-retrieval index coll/labels.csv s.sqlite, SIGINT at {delay} s, resumed",
+            f"retrieval cli: index interrupted by SIGINT {delay} s after {start}",
+            f"nodalgraph-retrieval index coll/labels.csv s.sqlite, SIGINT {delay} s after "
+            f"{start}, resumed",
             "retrieval_sigint",
-            {"delay": delay, "memory": 6 << 30},
+            {"delay": delay, "start": start, "memory": 6 << 30},
             200.0,
         )
-        for delay in (0.3, 1.0, 2.0, 3.0, 4.5, 6.0)
+        for start, delay in [
+            ("the start", 0.3),
+            ("the start", 1.0),
+            ("the index file appeared", 0.0),
+            ("the index file appeared", 0.3),
+            ("the index file appeared", 0.8),
+            ("the index file appeared", 1.5),
+        ]
     ]
     cases += [
         (
@@ -7604,6 +7629,12 @@ def run_retrieval_sigint(ng, judge, params, work: Path):
         cmd, cwd=work, env=_cli_environ(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
+    if params.get("start", "the start") != "the start":
+        deadline = time.monotonic() + 60
+        while not (work / "s.sqlite").exists() and proc.poll() is None:
+            if time.monotonic() > deadline:
+                break
+            time.sleep(0.01)
     time.sleep(params["delay"])
     proc.send_signal(signal.SIGINT)
     try:
@@ -7613,19 +7644,27 @@ def run_retrieval_sigint(ng, judge, params, work: Path):
         return "hang", "no exit within 120 s of SIGINT"
     rc = proc.returncode
     tail = _short(err.strip().splitlines()[-1] if err.strip() else "", 140)
-    if rc < 0:
-        return "crash", f"killed by {signal.Signals(-rc).name} (SIGINT at {params['delay']} s)"
     if "Traceback" in err:
-        return "leaked", f"exit {rc} with a traceback after SIGINT: {tail}"
+        how = f"died by {signal.Signals(-rc).name}" if rc < 0 else f"exit {rc}"
+        return "leaked", f"{how} with a traceback after SIGINT: {tail}"
+    if rc < 0 and rc != -signal.SIGINT:
+        return "crash", f"killed by {signal.Signals(-rc).name}: {tail}"
     lines = [ln for ln in err.splitlines() if ln.strip()]
-    if rc not in (0, 130):
+    if rc == -signal.SIGINT and lines:
+        return "leaked", f"died by SIGINT after {len(lines)} lines on stderr: {tail}"
+    if rc not in (0, 130, -signal.SIGINT):
         return "leaked", f"exit {rc} after SIGINT, not 130: {tail}"
     if rc == 130 and len(lines) != 1:
         return "leaked", f"exit 130 with {len(lines)} lines on stderr: {tail}"
     interrupted = rc == 130
     if (work / "s.sqlite").exists():
+        import retrieval
+
         try:
             _index_content(work / "s.sqlite")
+        except retrieval.RetrievalError as exc:
+            if "holds none" not in str(exc):  # interrupted before its first descriptor
+                return "wrong", f"the interrupted index cannot be read: {exc}"
         except Exception as exc:  # noqa: BLE001 - any failure to read the interrupted index
             return "wrong", f"the interrupted index cannot be read: {type(exc).__name__}: {exc}"
     again = subprocess.run(
@@ -7637,6 +7676,9 @@ def run_retrieval_sigint(ng, judge, params, work: Path):
     if _index_content(work / "s.sqlite") != _index_content(work / "cli.sqlite"):
         return "wrong", "the resumed index differs from an uninterrupted run's"
     how = "exit 130, one line" if interrupted else "finished before the signal"
+    if rc < 0:
+        # Silent, after the work: Python restores SIGINT's default action as it shuts down.
+        how = "died by SIGINT silently while exiting"
     return "valid", f"{how}; resumed: {again.stdout.strip().splitlines()[0]}"
 
 
