@@ -1298,6 +1298,16 @@ def _dask_client(scheduler):
         )
     problem = None
     try:
+        # The address is checked before a Client is made: a Client whose constructor fails
+        # on a malformed address is left half-made, and its finaliser then holds the process
+        # 60 s at exit (and a second such Client fails on an AssertionError of Dask's).
+        distributed.comm.registry.get_backend(distributed.comm.parse_address(scheduler)[0])
+        distributed.comm.get_address_host_port(scheduler)
+    except ValueError as error:
+        problem = f"{scheduler!r} is not a scheduler address ({error}): give tcp://HOST:PORT"
+    if problem is not None:
+        raise RetrievalError(f"scheduler: {problem}")
+    try:
         client = distributed.Client(scheduler, set_as_default=False)
     except ValueError as error:  # a malformed address
         problem = f"{scheduler!r} is not a scheduler address ({error}): give tcp://HOST:PORT"

@@ -133,11 +133,17 @@ def test_scheduler_errors_are_clear_and_write_nothing(collection, tmp_path):
     assert time.perf_counter() - started < 30
     for scheduler, jobs, message in (
         ("nope://host:1", 1, "'nope://host:1' is not a scheduler address"),
+        ("", 1, "'' is not a scheduler address"),
+        ("tcp://", 1, "'tcp://' is not a scheduler address"),
+        ("http://x", 1, "'http://x' is not a scheduler address"),
+        ("inproc://nope", 1, "'inproc://nope' is not a scheduler address"),
         (8786, 1, "scheduler: expected None, a Dask scheduler address"),
         (address, 2, "jobs: 2 with a scheduler"),
     ):
         with pytest.raises(retrieval.RetrievalError, match=message):
             retrieval.build_index(collection, path, KINDS, jobs=jobs, scheduler=scheduler)
+    # No Client is made for a malformed address: one after another they are refused at once.
+    assert time.perf_counter() - started < 30
     assert not path.exists()
 
 
