@@ -7663,7 +7663,8 @@ def run_retrieval_sigint(ng, judge, params, work: Path):
         try:
             _index_content(work / "s.sqlite")
         except retrieval.RetrievalError as exc:
-            if "holds none" not in str(exc):  # interrupted before its first descriptor
+            # Interrupted before the schema or the first descriptor: the next run resumes.
+            if "holds none" not in str(exc) and "empty database" not in str(exc):
                 return "wrong", f"the interrupted index cannot be read: {exc}"
         except Exception as exc:  # noqa: BLE001 - any failure to read the interrupted index
             return "wrong", f"the interrupted index cannot be read: {type(exc).__name__}: {exc}"
