@@ -110,6 +110,11 @@ MESH_SUFFIXES = (".off", ".obj", ".ply", ".stl")
 #: Seconds a writer waits for another process's transaction before giving up.
 BUSY_TIMEOUT = 60.0
 
+#: The most worker processes `build_index` starts: far beyond the cores of one machine (more
+#: work than that is for a cluster, ``scheduler=``); a larger number is a mistake, refused before
+#: the operating system refuses the processes.
+MAX_JOBS = 1024
+
 _SCHEMA = (
     "CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)",
     """CREATE TABLE models (
@@ -954,11 +959,12 @@ def build_index(
         {"n_eigenvalues": 10}, "nodal_graph": {"k": 20, "bands": 4}}``. Kinds asked with their
         defaults share one spectrum (as the members of one fusion).
     jobs : int
-        Worker processes describing meshes (1: in this process). Only this process writes
-        the file. The workers are spawned (`multiprocessing`'s "spawn" start method, the same
-        on every platform), so a script calling this with ``jobs > 1`` needs the usual ``if
-        __name__ == "__main__":`` guard. With a `scheduler` the cluster's workers describe, and
-        `jobs` must stay 1 (start more Dask workers for more parallelism).
+        Worker processes describing meshes (1: in this process; at most `MAX_JOBS`). Only
+        this process writes the file. The workers are spawned (`multiprocessing`'s "spawn"
+        start method, the same on every platform), so a script calling this with ``jobs > 1``
+        needs the usual ``if __name__ == "__main__":`` guard. With a `scheduler` the cluster's
+        workers describe, and `jobs` must stay 1 (start more Dask workers for more
+        parallelism).
     max_vertices : int or None
         Simplify meshes above this many vertices before describing them (`nodalgraph.describe`),
         for every kind that does not set its own; `describe`'s default by default, None never.
@@ -1009,8 +1015,10 @@ def build_index(
     """
     started = time.perf_counter()
     path = _file_name(path)
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise RetrievalError(f"jobs: expected a positive int (worker processes), got {jobs!r}")
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or not 1 <= jobs <= MAX_JOBS:
+        raise RetrievalError(
+            f"jobs: expected an int from 1 to {MAX_JOBS} (worker processes), got {jobs!r}"
+        )
     if max_vertices is not None and (
         isinstance(max_vertices, bool) or not isinstance(max_vertices, int) or max_vertices < 1
     ):

@@ -524,6 +524,7 @@ def test_bad_arguments_raise_one_retrieval_error(collection, tmp_path):
         (lambda: retrieval.build_index(collection, path, ()), "at least one"),
         (lambda: retrieval.build_index(collection, path, {"hks": 3}), "must be a mapping"),
         (lambda: retrieval.build_index(collection, path, KINDS, jobs=0), "jobs"),
+        (lambda: retrieval.build_index(collection, path, KINDS, jobs=10**20), "jobs: .* 1024"),
         (lambda: retrieval.build_index(collection, path, KINDS, max_vertices=-1), "max_vertices"),
         (lambda: retrieval.build_index(collection, path, KINDS, prune="no"), "prune"),
         (lambda: retrieval.build_index(collection, path, KINDS, progress=1), "progress"),
