@@ -55,7 +55,7 @@ from .index import BUSY_TIMEOUT, Failure, Index, Model, build_index
 from .output import output_path
 from .plots import plot_distance_matrix, plot_precision_recall
 from .query import query
-from .report import write_html_report
+from .report import IMAGE_MODES, write_html_report
 
 __all__ = ["PROG", "main"]
 
@@ -320,6 +320,13 @@ def _report_options(parser) -> None:
         type=int_at_least(1),
         metavar="K",
         help="results shown per query in the HTML report (5)",
+    )
+    parser.add_argument(
+        "--html-images",
+        choices=IMAGE_MODES,
+        default="inline",
+        help="the HTML report's pictures: inline, in the one file (default), or folder, as PNG "
+        "files in <name>_files/ beside it",
     )
 
 
@@ -652,6 +659,7 @@ def _write_results(
     plots: Path | None = None,
     html: Path | None = None,
     top_k: int | None = None,
+    images: str = "inline",
 ) -> list[Path]:
     """Write the files asked; `plots` is a folder (made if missing). Returns the files."""
     if html is not None:
@@ -694,6 +702,7 @@ def _write_results(
                 thumbnails=[model.file for model in models],
                 names=[model.path for model in models],
                 top_k=top_k,
+                images=images,
             )
         )
     return written
@@ -704,7 +713,12 @@ def _run_evaluate(args) -> int:
         labels = None if args.labels is None else _labels_from_csv(args.labels, index.models())
         evaluation, models = _evaluation(index, _unique(args.kinds), labels)
     print(evaluation.format_table(), end="")
-    options = {"json_path": args.json, "csv_path": args.csv, "html": args.html}
+    options = {
+        "json_path": args.json,
+        "csv_path": args.csv,
+        "html": args.html,
+        "images": args.html_images,
+    }
     if args.plots is None:
         written = _write_results(evaluation, models, **options, top_k=args.top_k)
     else:

@@ -595,3 +595,19 @@ def test_python_m_retrieval_as_a_process(built, tmp_path):
     done = run("evaluate", str(built[1]), "--kinds", "wks")
     assert done.returncode == 2 and done.stdout == ""
     assert done.stderr.startswith(f"{PROG}: error: ") and done.stderr.count("\n") == 1
+
+
+def test_evaluate_html_images_in_a_folder(built, tmp_path, capsys):
+    _, index, _ = built
+    page = tmp_path / "out" / "r.html"
+    argv = ["evaluate", str(index), "--kinds", "hks", "--html", str(page), "--top-k", "2"]
+    assert main([*argv, "--html-images", "folder"]) == 0
+    html = page.read_text()
+    # No picture inside the page: the 6 thumbnails and the 2 plots are files beside it.
+    assert "data:image/png" not in html
+    files = sorted((tmp_path / "out" / "r_files").iterdir())
+    assert len(files) == 6 + 2 and all(f.read_bytes().startswith(b"\x89PNG") for f in files)
+    assert all(f"r_files/{f.name}" in html for f in files)
+    capsys.readouterr()
+    assert main([*argv, "--html-images", "svg"]) == 2
+    assert "--html-images" in capsys.readouterr().err
