@@ -319,8 +319,11 @@ def registered(path: Path) -> int:
 
 @pytest.mark.slow
 def test_killed_runs_resume_to_the_same_database(tmp_path):
+    # Sixteen models: enough commits that at least five kills land mid-run even when this
+    # process is descheduled for a while (a loaded machine, the suite on every core) and the
+    # build commits several models before the kill arrives.
     meshes = ng.synthetic_collection(
-        2, classes=["torus", "ellipsoid", "capsule", "blob"], resolution=500
+        4, classes=["torus", "ellipsoid", "capsule", "blob"], resolution=500
     )
     labels = ng.write_collection(meshes, tmp_path / "data")
     reference = tmp_path / "reference.sqlite"
@@ -329,7 +332,7 @@ def test_killed_runs_resume_to_the_same_database(tmp_path):
     path = tmp_path / "index.sqlite"
     rng = random.Random(0)
     kills = []
-    for round_number in range(12):
+    for round_number in range(24):
         start = committed(path)
         if start == total:
             break
@@ -348,7 +351,7 @@ def test_killed_runs_resume_to_the_same_database(tmp_path):
             process.send_signal(signal.SIGINT if round_number == 2 else signal.SIGKILL)
             kills.append(committed(path))
         process.communicate(timeout=60)
-        assert registered(path) in (0, 8)
+        assert registered(path) in (0, len(meshes.meshes))
     assert len(kills) >= 5 and any(0 < done < total for done in kills), kills
     process = start_build(tmp_path, labels, path)
     _, errors = process.communicate(timeout=120)
