@@ -287,6 +287,9 @@ def start_build(tmp_path: Path, labels: Path, path: Path, jobs: int = 1) -> subp
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # A process started from a background job or a pytest-xdist worker inherits SIGINT
+        # ignored; the build must get it as from a terminal, Ctrl-C.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
 
 
