@@ -21,6 +21,9 @@ plots
 report
     A self-contained HTML report (`write_html_report`): the table, the plots, and every query's
     top-k results as thumbnails of the meshes (`render_thumbnail`), wrong classes marked.
+parameters
+    `parameters.plain_value`: JSON's view of parameters, in which the index stores them and
+    queries compare them.
 output
     Output paths checked before any work and files written atomically (`nodalgraph.output`
     with `RetrievalError`).

@@ -83,6 +83,7 @@ import nodalgraph as ng
 from nodalgraph.descriptors import FUSION_KINDS, MESH_DEFAULTS
 
 from .errors import RetrievalError
+from .parameters import plain_value
 
 __all__ = [
     "APPLICATION_ID",
@@ -491,17 +492,6 @@ def _canonical(value) -> str:
     return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
-def _plain(value):
-    """JSON's view of a parameter value (tuples become lists), to compare and store."""
-    if isinstance(value, tuple | list):
-        return [_plain(item) for item in value]
-    if isinstance(value, Mapping):
-        return {str(key): _plain(item) for key, item in value.items()}
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
 def _requests(kinds, max_vertices) -> list[tuple[str, dict]]:
     """The asked (kind, parameters) pairs, with the mesh stage's parameters filled in."""
     if isinstance(kinds, str):
@@ -532,7 +522,7 @@ def _requests(kinds, max_vertices) -> list[tuple[str, dict]]:
             )
         asked = {**MESH_DEFAULTS, "max_vertices": max_vertices, **dict(parameters)}
         try:
-            asked = _plain(asked)
+            asked = plain_value(asked)
             _canonical(asked)
         except (TypeError, ValueError):
             raise RetrievalError(
@@ -694,7 +684,7 @@ def _encode(descriptor: ng.Descriptor) -> tuple[str, bytes, str]:
             chunks.append(np.ascontiguousarray(array, dtype="<f8").tobytes())
         return {
             "kind": item.kind,
-            "parameters": _plain(dict(item.parameters)),
+            "parameters": plain_value(dict(item.parameters)),
             "version": item.version,
             "arrays": arrays,
             "members": [header(member) for member in item.members],
@@ -1681,7 +1671,7 @@ class Index:
                 raise RetrievalError(
                     f"parameters: expected a mapping or None, got {type(parameters).__name__}"
                 )
-            wanted = _plain(dict(parameters))
+            wanted = plain_value(dict(parameters))
 
             def matches(item):
                 for known in (item.requested, item.parameters):

@@ -38,6 +38,7 @@ from nodalgraph.descriptors import REFERENCE_MEDIANS
 from .errors import RetrievalError
 from .index import Index
 from .output import output_path, written_atomically
+from .parameters import plain_value
 
 __all__ = [
     "ANN_CANDIDATES",
@@ -83,17 +84,6 @@ def _printable(text: str) -> str:
 def _read_only(array: np.ndarray) -> np.ndarray:
     array.flags.writeable = False
     return array
-
-
-def _plain(value):
-    """JSON's view of a parameter value, to compare parameters from descriptors and files."""
-    if isinstance(value, tuple | list):
-        return [_plain(item) for item in value]
-    if isinstance(value, Mapping):
-        return {str(key): _plain(item) for key, item in value.items()}
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
 
 
 # ----------------------------------------------------------------------------------------------
@@ -337,7 +327,7 @@ def _index_members(index: Index, kind, parameters) -> tuple:
             "see Index.failures())"
         )
     first, _, stacked = _stacked(descriptors)
-    return ids, _members(first, stacked), _plain(dict(first.parameters))
+    return ids, _members(first, stacked), plain_value(dict(first.parameters))
 
 
 def _stored_member(index: Index, kind: str, parameters, weight) -> tuple[np.ndarray, _Member]:
@@ -371,13 +361,13 @@ def _stacked(descriptors: Iterable) -> tuple:
             )
         if first is None:
             first, given = descriptor, dict(descriptor.parameters)
-            wanted = _plain(given)
+            wanted = plain_value(given)
             parts = descriptor.members if descriptor.kind == "fusion" else (descriptor,)
             names = [ng.DISTANCE_ARRAYS[part.kind] for part in parts]
             rows = [[] for _ in parts]
         elif descriptor.kind != first.kind or (
             # Equal mappings first (the common case, cheap), JSON's view when they differ.
-            descriptor.parameters != given and _plain(dict(descriptor.parameters)) != wanted
+            descriptor.parameters != given and plain_value(dict(descriptor.parameters)) != wanted
         ):
             raise RetrievalError(
                 f"descriptors[{position}]: a {descriptor.kind!r} descriptor with other "
@@ -543,7 +533,7 @@ class Searcher:
         paths = _given_texts(paths, n, "paths")
         labels = _given_texts(labels, n, "labels")
         members = _members(first, stacked)
-        fusion = _plain(dict(first.parameters)) if first.kind == "fusion" else None
+        fusion = plain_value(dict(first.parameters)) if first.kind == "fusion" else None
         order = np.argsort(ids, kind="stable")
         if not np.array_equal(order, np.arange(n)):
             members = [
@@ -752,7 +742,7 @@ class Searcher:
         member, whichever has the searcher's parameters."""
         if self._fusion_parameters is not None:
             fusion = given.get("fusion")
-            if fusion is None or _plain(dict(fusion.parameters)) != self._fusion_parameters:
+            if fusion is None or plain_value(dict(fusion.parameters)) != self._fusion_parameters:
                 raise self._mismatch("fusion", fusion, made_by_index)
             offered = [[member] for member in fusion.members]
         else:
@@ -769,8 +759,8 @@ class Searcher:
                 offered.append(found)
         features = []
         for member, found in zip(self._members, offered, strict=True):
-            wanted = _plain(dict(member.parameters))
-            matching = [d for d in found if _plain(dict(d.parameters)) == wanted]
+            wanted = plain_value(dict(member.parameters))
+            matching = [d for d in found if plain_value(dict(d.parameters)) == wanted]
             if not matching:
                 raise self._mismatch(member.kind, found[0] if found else None, made_by_index)
             array = matching[0].arrays[ng.DISTANCE_ARRAYS[member.kind]].reshape(1, -1)
@@ -781,11 +771,11 @@ class Searcher:
         if kind == "fusion":
             wanted = self._fusion_parameters
         else:
-            wanted = _plain(dict(self.parameters[kind]))
+            wanted = plain_value(dict(self.parameters[kind]))
         if descriptor is None:
             found = f"no {kind!r} descriptor"
         else:
-            given = _plain(dict(descriptor.parameters))
+            given = plain_value(dict(descriptor.parameters))
             differ = sorted(
                 key for key in set(given) | set(wanted) if given.get(key) != wanted.get(key)
             )
@@ -988,7 +978,7 @@ class _AnnIndex:
         spec = {
             "format": _ANN_FORMAT,
             "faiss": self.faiss.__version__,
-            "members": [[m.kind, _plain(dict(m.parameters)), m.weight] for m in self.members],
+            "members": [[m.kind, plain_value(dict(m.parameters)), m.weight] for m in self.members],
             "metric": self.metric,
             "M": ANN_M,
             "ef_construction": ANN_EF_CONSTRUCTION,

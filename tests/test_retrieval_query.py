@@ -16,6 +16,7 @@ import pytest
 import nodalgraph as ng
 import retrieval
 from nodalgraph.descriptors import REFERENCE_MEDIANS
+from retrieval.parameters import plain_value
 
 #: Small parameters, so that a model takes a fraction of a second; the stored fusion has other
 #: weights than the default, and members of other parameters than the separate kinds.
@@ -124,6 +125,26 @@ def test_a_model_by_id_by_file_by_mesh_and_by_descriptor_give_one_result(index):
             assert result.hits == by_id.hits
         assert by_id.hits[0].model_id == model.id and by_id.hits[0].distance == 0.0
         assert by_id.target == f"model {model.id} ({model.path})"
+
+
+def test_parameters_are_compared_as_json_holds_them(index):
+    value = {"times": (0.1, np.float64(1.0)), 3: [np.int64(4), {"deep": (np.bool_(True),)}]}
+    assert plain_value(value) == json.loads(json.dumps(plain_value(value)))
+    assert plain_value(value) == {"times": [0.1, 1.0], "3": [4, {"deep": [True]}]}
+    assert type(plain_value(np.float32(0.5))) is float and plain_value("shape_dna") == "shape_dna"
+    # Tuples and NumPy scalars pick the stored fusion (recorded with lists and floats), and a
+    # descriptor whose parameters hold them is the searcher's own.
+    picked = {"kinds": ("shape_dna", "hks"), "weights": (np.float64(1.0), np.int64(2))}
+    searcher = retrieval.Searcher(index, "fusion", parameters=picked)
+    stored = index.descriptors("fusion")[1][2]
+    retold = ng.Descriptor(
+        "fusion",
+        {**stored.parameters, "kinds": ("shape_dna", "hks"), "weights": (np.float64(1.0), 2.0)},
+        {},
+        stored.version,
+        stored.members,
+    )
+    assert searcher.search(retold, k=3).hits == searcher.search(stored, k=3).hits
 
 
 def test_the_query_model_is_left_out_unless_asked(index):
