@@ -47,7 +47,7 @@ AREA_TOLERANCE = 1e-9
 
 #: The ``format`` and ``version`` fields of the JSON form of a `GraphSequence`.
 FORMAT = "nodalgraph.GraphSequence"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 # Node attributes: name -> (the decomposition array it comes from, JSON form: "int", "float",
 # "point" for a triple of floats).
@@ -64,27 +64,39 @@ _NODE_ATTRIBUTES = {
     "extreme_position": ("extreme_positions", "point"),
     "extreme_dof": ("extreme_dofs", "int"),
 }
-_GRAPH_ATTRIBUTES = ("index", "eigenvalue", "area", "nodal_length", "nodal_area", "point_contacts")
+_GRAPH_ATTRIBUTES = (
+    "index",
+    "eigenvalue",
+    "area",
+    "nodal_length",
+    "nodal_area",
+    "point_contacts",
+    "same_sign_contacts",
+)
 
 
 def decomposition_graph(decomposition: NodalDecomposition) -> nx.Graph:
     """The decomposition graph of a function's nodal domains (Reuter et al. 2009, Section 5).
 
     Nodes are the nodal domains, numbered as in the decomposition (``0..n_domains-1``); an edge
-    joins two domains that share a nodal line of positive length. Two domains that touch only at
-    isolated points (zero vertices where nodal lines cross, or where a line ends on the mesh
-    boundary) are **not** adjacent: as in the continuous definition, a nodal domain is a
-    connected component of ``{f != 0}``, and the sign pattern around a crossing of nodal lines
-    makes the diagonal domains touch at a point only. Those pairs are kept in the graph attribute
-    ``point_contacts``. Where the function changes sign across its nodal lines, as
-    eigenfunctions do (Courant and Hilbert 1953, VI.6), adjacent domains have opposite signs and
-    the graph is bipartite by sign. A function that vanishes along a mesh edge without changing
-    sign across it (``f >= 0`` on both sides) makes the two positive domains beside that edge
-    adjacent too. An eigenfunction can do so on a coarse mesh: the nodal stage takes its values
-    below ``nodal.EIGENVECTOR_ZERO`` of its largest as exact zeros (those of a function odd under
-    a symmetry of the mesh), and a mesh edge joining two such vertices may have the same sign on
-    both sides (the Dirichlet eigenfunctions 7 and 8 of a 6 x 6 grid of the unit square, whose
-    computed basis vanishes at 5 interior vertices): such a ``G_i`` is not bipartite.
+    joins two domains that share a nodal line of positive length across which the function
+    changes sign. Two domains that touch only at isolated points (zero vertices where nodal lines
+    cross, or where a line ends on the mesh boundary) are **not** adjacent: as in the continuous
+    definition, a nodal domain is a connected component of ``{f != 0}``, and the sign pattern
+    around a crossing of nodal lines makes the diagonal domains touch at a point only. Those
+    pairs are kept in the graph attribute ``point_contacts``. Every ``G_i`` is therefore
+    bipartite by sign: adjacent domains have opposite signs.
+
+    A function that vanishes along a mesh edge without changing sign across it (``f >= 0`` on
+    both sides) separates two domains of the same sign by a zero line that is not a nodal line
+    in the continuous sense: an eigenfunction cannot do so (it would vanish with its gradient
+    along a curve, hence everywhere, by unique continuation). A piecewise-linear eigenvector can,
+    on a coarse mesh: the nodal stage takes values below ``nodal.EIGENVECTOR_ZERO`` of the
+    largest as exact zeros (those of a function odd under a symmetry of the mesh), and a mesh
+    edge joining two such vertices may have the same sign on both sides (the Dirichlet
+    eigenfunctions 7 and 8 of a 6 x 6 grid of the unit square, whose computed basis vanishes at
+    5 interior vertices). Such pairs are not edges; they are kept, with the length of the zero
+    line they share, in the graph attribute ``same_sign_contacts``.
 
     Parameters
     ----------
@@ -133,6 +145,9 @@ def decomposition_graph(decomposition: NodalDecomposition) -> nx.Graph:
           node areas sum to ``area - nodal_area``.
         - ``point_contacts`` : list of (int, int), pairs ``(d, e)``, ``d < e``, of domains that
           touch only at isolated points, sorted.
+        - ``same_sign_contacts`` : list of (int, int, float), triples ``(d, e, length)``,
+          ``d < e``, sorted, of domains of the same sign that share a zero line of that positive
+          length (see above; empty in the generic case).
 
     Raises
     ------
@@ -141,10 +156,11 @@ def decomposition_graph(decomposition: NodalDecomposition) -> nx.Graph:
 
     Notes
     -----
-    Each nodal segment between two domains adds its length to their edge. When the nodal set is
-    a set of curves separating domains of opposite sign (the generic case of eigenfunctions), the
-    edge lengths sum to ``nodal_length`` and each node's weighted degree is its
-    ``nodal_boundary_length``. Zero edges of an exactly vanishing function can border one domain
+    Each nodal segment between two domains of opposite sign adds its length to their edge, each
+    segment between two of the same sign to their ``same_sign_contacts`` entry. When the nodal
+    set is a set of curves separating domains of opposite sign (the generic case of
+    eigenfunctions), the edge lengths sum to ``nodal_length`` and each node's weighted degree is
+    its ``nodal_boundary_length``. Zero edges of an exactly vanishing function can border one domain
     only (a mesh-boundary edge under Dirichlet conditions, an edge between a domain and a zero
     triangle, or a slit with the same domain on both sides): they count in ``nodal_length`` and
     in ``nodal_boundary_length`` but join no pair.
@@ -171,15 +187,19 @@ def _graph(decomposition: NodalDecomposition, index, eigenvalue) -> nx.Graph:
         nodal_length=float(decomposition.nodal_set.length),
         nodal_area=float(decomposition.nodal_area),
         point_contacts=[tuple(pair) for pair in decomposition.point_contacts.tolist()],
+        same_sign_contacts=[],
     )
     names = list(columns)
     rows = zip(*(columns[name] for name in names), strict=True)
     graph.add_nodes_from((d, dict(zip(names, row, strict=True))) for d, row in enumerate(rows))
+    signs = decomposition.signs.tolist()
     pairs = decomposition.adjacency.tolist()
     lengths = decomposition.adjacency_lengths.tolist()
-    graph.add_edges_from(
-        (d, e, {"length": length}) for (d, e), length in zip(pairs, lengths, strict=True)
-    )
+    for (d, e), length in zip(pairs, lengths, strict=True):
+        if signs[d] != signs[e]:
+            graph.add_edge(d, e, length=length)
+        else:
+            graph.graph["same_sign_contacts"].append((d, e, length))
     return nx.freeze(graph)
 
 
@@ -358,7 +378,7 @@ class GraphSequence:
 
         Floats are written by ``repr`` (the shortest text that reads back to the same float), so
         `from_json` gives back the same numbers to the bit. The document is an object with
-        ``format`` (``"nodalgraph.GraphSequence"``), ``version`` (1), ``operator_kind``,
+        ``format`` (``"nodalgraph.GraphSequence"``), ``version`` (2), ``operator_kind``,
         ``area``, ``indices``, ``eigenvalues`` and ``graphs`` (one
         ``networkx.node_link_data(G, edges="edges")`` each).
 
@@ -760,10 +780,10 @@ def _from_document(document) -> GraphSequence:
     if document.get("format") != FORMAT:
         raise _Invalid(f"format must be {FORMAT!r}, got {_kind(document.get('format'))}")
     version = _field(document, "version", "")
-    if not _is_integer(version) or version != FORMAT_VERSION:
+    if not _is_integer(version) or version not in (1, FORMAT_VERSION):
         raise _Invalid(
-            f"version {_kind(version)} is not supported (this nodalgraph reads version "
-            f"{FORMAT_VERSION})"
+            f"version {_kind(version)} is not supported (this nodalgraph reads versions 1 "
+            f"and {FORMAT_VERSION})"
         )
     kind = _field(document, "operator_kind", "")
     if not isinstance(kind, str) or kind not in operator_kinds():
@@ -786,7 +806,7 @@ def _from_document(document) -> GraphSequence:
             f"{len(indices)}, {len(eigenvalues)} and {len(items)}"
         )
     graphs = tuple(
-        _graph_from_data(item, f"graphs[{n}]", indices[n], eigenvalues[n], area)
+        _graph_from_data(item, f"graphs[{n}]", indices[n], eigenvalues[n], area, version)
         for n, item in enumerate(items)
     )
     return GraphSequence(
@@ -798,7 +818,9 @@ def _from_document(document) -> GraphSequence:
     )
 
 
-def _graph_from_data(data, path: str, index: int, eigenvalue: float, area: float) -> nx.Graph:
+def _graph_from_data(
+    data, path: str, index: int, eigenvalue: float, area: float, version: int
+) -> nx.Graph:
     data = _object(data, path)
     if data.get("directed") is not False or data.get("multigraph") is not False:
         raise _Invalid(f"{path} must be node-link data of an undirected simple graph")
@@ -824,6 +846,23 @@ def _graph_from_data(data, path: str, index: int, eigenvalue: float, area: float
                 f"sorted and distinct, got {_kind(pair)}"
             )
         contacts.append(contact)
+    same_sign = []
+    # Version 1 had no same_sign_contacts: its same-sign edges are moved there below.
+    for j, triple in enumerate(
+        []
+        if version == 1
+        else _list(_field(attributes, "same_sign_contacts", where), f"{where}same_sign_contacts")
+    ):
+        at = f"{where}same_sign_contacts[{j}]"
+        if not isinstance(triple, list) or len(triple) != 3:
+            raise _Invalid(f"{at} must be a triple [d, e, length], got {_kind(triple)}")
+        pair = tuple(_node(x, at, n) for x in triple[:2])
+        if not pair[0] < pair[1] or (same_sign and pair <= same_sign[-1][:2]):
+            raise _Invalid(
+                f"{at} must be a triple [d, e, length] with d < e, the pairs sorted and "
+                f"distinct, got {_kind(triple)}"
+            )
+        same_sign.append((*pair, _positive(triple[2], f"{at}[2]")))
     stored_area = _positive(_field(attributes, "area", where), f"{where}area")
     if stored_area != area:
         raise _Invalid(f"{where}area is {stored_area!r}, but the document's area is {area!r}")
@@ -836,8 +875,13 @@ def _graph_from_data(data, path: str, index: int, eigenvalue: float, area: float
         ),
         nodal_area=_nonnegative(_field(attributes, "nodal_area", where), f"{where}nodal_area"),
         point_contacts=contacts,
+        same_sign_contacts=same_sign,
     )
-    extra = set(attributes) - set(_GRAPH_ATTRIBUTES)
+    extra = (
+        set(attributes)
+        - set(_GRAPH_ATTRIBUTES)
+        - ({"same_sign_contacts"} if version == 1 else set())
+    )
     if extra:
         raise _Invalid(f"{where[:-1]} has unknown attributes {sorted(extra)}")
     for j, node in enumerate(nodes):
@@ -886,6 +930,25 @@ def _graph_from_data(data, path: str, index: int, eigenvalue: float, area: float
         if extra:
             raise _Invalid(f"{where[:-1]} has unknown attributes {sorted(extra)}")
         graph.add_edge(*ends, length=_positive(_field(edge, "length", where), f"{where}length"))
+    if version == 1:
+        for d, e, length in sorted(graph.edges(data="length")):
+            d, e = min(d, e), max(d, e)
+            if graph.nodes[d]["sign"] == graph.nodes[e]["sign"]:
+                graph.remove_edge(d, e)
+                same_sign.append((d, e, length))
+        same_sign.sort()
+    for d, e, _ in same_sign:
+        if graph.has_edge(d, e) or graph.nodes[d]["sign"] != graph.nodes[e]["sign"]:
+            raise _Invalid(
+                f"{path}.graph.same_sign_contacts holds {[d, e]}, which is an edge or joins "
+                "domains of opposite signs"
+            )
+    same = [(d, e) for d, e in graph.edges if graph.nodes[d]["sign"] == graph.nodes[e]["sign"]]
+    if same:
+        raise _Invalid(
+            f"{path}.edges joins {list(same[0])}, domains of the same sign (adjacent domains "
+            "have opposite signs; same-sign contacts belong in same_sign_contacts)"
+        )
     touching = [pair for pair in contacts if graph.has_edge(*pair)]
     if touching:
         raise _Invalid(

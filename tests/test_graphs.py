@@ -64,14 +64,21 @@ def check_graph(graph: nx.Graph, decomposition=None) -> None:
     """What every decomposition graph satisfies, against its decomposition when given."""
     n = graph.number_of_nodes()
     assert list(graph.nodes) == list(range(n))
-    # Bipartite by sign where the function changes sign across its nodal lines; two domains of
-    # one sign can share only a mesh edge where a function given by values is exactly zero.
-    same_sign = {(d, e) for d, e in graph.edges if graph.nodes[d]["sign"] == graph.nodes[e]["sign"]}
+    # Bipartite by sign: two domains of one sign can share only a mesh edge where the function
+    # is exactly zero, and that pair is a same-sign contact, not an edge.
+    assert all(graph.nodes[d]["sign"] != graph.nodes[e]["sign"] for d, e in graph.edges)
+    assert nx.is_bipartite(graph)
+    same_sign = graph.graph["same_sign_contacts"]
+    assert same_sign == sorted(same_sign) and len({(d, e) for d, e, _ in same_sign}) == len(
+        same_sign
+    )
+    for d, e, length in same_sign:
+        assert d < e and length > 0 and not graph.has_edge(d, e)
+        assert graph.nodes[d]["sign"] == graph.nodes[e]["sign"]
     if decomposition is None or not (decomposition.values == 0).any():
         assert not same_sign
-        assert nx.is_bipartite(graph)
     else:
-        assert same_sign <= slit_pairs(decomposition)
+        assert {(d, e) for d, e, _ in same_sign} <= slit_pairs(decomposition)
     for d, e in graph.edges:
         assert graph.edges[d, e]["length"] > 0
     for d, e in graph.graph["point_contacts"]:
@@ -89,9 +96,15 @@ def check_graph(graph: nx.Graph, decomposition=None) -> None:
     if decomposition is not None:
         assert n == decomposition.n_domains
         np.testing.assert_array_equal(np.array(areas), decomposition.areas)
-        np.testing.assert_array_equal(
-            np.array(list(graph.edges)).reshape(-1, 2), decomposition.adjacency
-        )
+        # The decomposition's adjacency, split by sign into the edges and the same-sign contacts.
+        signs = decomposition.signs
+        pairs = decomposition.adjacency
+        opposite = signs[pairs[:, 0]] != signs[pairs[:, 1]]
+        np.testing.assert_array_equal(np.array(list(graph.edges)).reshape(-1, 2), pairs[opposite])
+        assert [(d, e) for d, e, _ in same_sign] == [tuple(p) for p in pairs[~opposite].tolist()]
+        lengths = [graph.edges[d, e]["length"] for d, e in graph.edges]
+        assert lengths == decomposition.adjacency_lengths[opposite].tolist()
+        assert [x for _, _, x in same_sign] == decomposition.adjacency_lengths[~opposite].tolist()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -463,6 +476,36 @@ def test_dirichlet_rectangle_keeps_the_first_eigenfunction():
         check_graph(graph)
 
 
+def test_zero_grid_diagonal_of_a_double_eigenvalue_is_a_same_sign_contact_not_an_edge(tmp_path):
+    # The Dirichlet 6 x 6 unit square: lambda_7 = lambda_8 is double (the modes (1, 3) and
+    # (3, 1)), and the computed basis vanishes at interior vertices, two of them joined by a grid
+    # diagonal with the same sign on both sides. Such a pair is not adjacent (f does not change
+    # sign there): the graphs stay bipartite and the pair is kept with its length, the diagonal.
+    mesh = ng.rectangle(1.0, 1.0, 6, 6)
+    spectrum = ng.eigensolve(ng.laplacian(mesh, "fem_linear", boundary="dirichlet"), k=8)
+    sequence = ng.graph_sequence(spectrum, indices=[7, 8])
+    assert spectrum.eigenvalues[7] - spectrum.eigenvalues[6] <= 1e-9 * spectrum.eigenvalues[7]
+    contacts = 0
+    for i, graph in zip(sequence.indices, sequence.graphs, strict=True):
+        check_graph(graph, ng.nodal_domains(spectrum, int(i)))
+        for _, _, length in graph.graph["same_sign_contacts"]:
+            assert length == pytest.approx(np.sqrt(2) / 6, rel=1e-12)
+            contacts += 1
+    assert contacts > 0
+    back = ng.GraphSequence.from_json(sequence.to_json())
+    for a, b in zip(sequence, back, strict=True):
+        assert a.graph == b.graph and nx.utils.graphs_equal(a, b)
+    # Version 1 of the JSON form kept those pairs as edges: read back, they are contacts again.
+    document = json.loads(sequence.to_json())
+    document["version"] = 1
+    for data in document["graphs"]:
+        for d, e, length in data["graph"].pop("same_sign_contacts"):
+            data["edges"].append({"source": d, "target": e, "length": length})
+    old = ng.GraphSequence.from_json(json.dumps(document))
+    for a, b in zip(sequence, old, strict=True):
+        assert a.graph == b.graph and nx.utils.graphs_equal(a, b)
+
+
 def test_two_components_skip_both_constants_and_keep_each_mode_on_its_own():
     mesh, small_area, big_area = two_spheres()
     spectrum = ng.eigensolve(ng.laplacian(mesh, "fem_linear"), k=12)
@@ -562,7 +605,7 @@ def test_json_round_trip_is_exact(tmp_path, bumpy_spectrum):
     assert ng.GraphSequence.read_json(path).to_json() == text
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["graphs.json"]
     document = json.loads(path.read_text())
-    assert document["format"] == "nodalgraph.GraphSequence" and document["version"] == 1
+    assert document["format"] == "nodalgraph.GraphSequence" and document["version"] == 2
     assert json.loads(sequence.to_json(indent=2)) == document
 
 
@@ -575,7 +618,7 @@ def document_of(sequence) -> dict:
     [
         (lambda d: d.pop("graphs"), "graphs is missing"),
         (lambda d: d.update(format="other"), "format must be 'nodalgraph.GraphSequence'"),
-        (lambda d: d.update(version=2), "version 2 is not supported"),
+        (lambda d: d.update(version=3), "version 3 is not supported"),
         (lambda d: d.update(area="big"), 'area must be a finite number, got "big"'),
         (lambda d: d["indices"].append(99), "one entry per eigenfunction, got 3, 2 and 2"),
         (lambda d: d["indices"].__setitem__(0, 2.5), r"indices\[0\] must be an integer"),
@@ -649,6 +692,25 @@ def _scale_area(d, node, factor):
         ),
         (lambda d: d["graphs"][0]["graph"].update(point_contacts=[[0, 0]]), "with d < e"),
         (lambda d: d["graphs"][0]["graph"].update(point_contacts=[[0, 1]]), "also an edge"),
+        (
+            lambda d: d["graphs"][0]["graph"].update(same_sign_contacts=[[0, 1, 1.0]]),
+            "which is an edge or joins domains of opposite signs",
+        ),
+        (
+            lambda d: d["graphs"][0]["graph"].update(same_sign_contacts=[[1, 0, 1.0]]),
+            "with d < e",
+        ),
+        (
+            lambda d: d["graphs"][0]["graph"].update(same_sign_contacts=[[0, 1]]),
+            r"same_sign_contacts\[0\] must be a triple",
+        ),
+        (
+            lambda d: d["graphs"][0]["nodes"][1].update(
+                sign=d["graphs"][0]["nodes"][0]["sign"],
+                extreme_value=d["graphs"][0]["nodes"][0]["extreme_value"],
+            ),
+            "domains of the same sign",
+        ),
         (lambda d: d.update(operator_kind="nope"), 'operator_kind must be one of .*got "nope"'),
         (lambda d: d.update(version=True), "version true is not supported"),
         (lambda d: d.update(area=10**400), "area must be a finite number"),
