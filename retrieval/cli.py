@@ -157,13 +157,36 @@ def _parser() -> Parser:
     return parser
 
 
-def _kinds_option(parser, default_text: str) -> None:
+def _add_kinds_option(parser, default_text: str) -> None:
+    """``--kinds KIND ...`` (``index``, ``evaluate``, ``demo``)."""
     parser.add_argument(
         "--kinds",
         nargs="+",
         choices=ng.DESCRIPTOR_KINDS,
         metavar="KIND",
         help=f"descriptor kinds, among {', '.join(ng.DESCRIPTOR_KINDS)} ({default_text})",
+    )
+
+
+def _add_index_argument(parser) -> None:
+    """``INDEX``, an existing index file (``query``, ``evaluate``, ``info``)."""
+    parser.add_argument("index", metavar="INDEX", type=_existing_file, help="the index file")
+
+
+def _add_jobs_option(parser, default: int, help_text: str) -> None:
+    """``--jobs N``, the worker processes that describe meshes (``index``, ``demo``)."""
+    parser.add_argument(
+        "--jobs", type=int_at_least(1), default=default, metavar="N", help=help_text
+    )
+
+
+def _add_progress_option(parser) -> None:
+    """``--progress`` / ``--no-progress`` (``index``, ``demo``)."""
+    parser.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on standard error (default: when it is a terminal)",
     )
 
 
@@ -181,14 +204,8 @@ def _index_parser(commands) -> None:
     )
     parser.add_argument("source", metavar="SOURCE", help="folder of meshes, or a labels.csv")
     parser.add_argument("index", metavar="INDEX", help="the index file (created when missing)")
-    _kinds_option(parser, f"default: {' '.join(DEFAULT_KINDS)}, from one spectrum per mesh")
-    parser.add_argument(
-        "--jobs",
-        type=int_at_least(1),
-        default=1,
-        metavar="N",
-        help="worker processes (1: this one)",
-    )
+    _add_kinds_option(parser, f"default: {' '.join(DEFAULT_KINDS)}, from one spectrum per mesh")
+    _add_jobs_option(parser, 1, "worker processes (1: this one)")
     parser.add_argument(
         "--max-vertices",
         type=_max_vertices,
@@ -207,12 +224,7 @@ def _index_parser(commands) -> None:
         action="store_true",
         help="keep the models whose file is no longer in SOURCE (default: drop them)",
     )
-    parser.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="progress bar on standard error (default: when it is a terminal)",
-    )
+    _add_progress_option(parser)
     parser.add_argument(
         "--timeout",
         type=_seconds,
@@ -257,7 +269,7 @@ def _query_parser(commands) -> None:
             "kinds made now (--fuse), nearest first: a table, or JSON."
         ),
     )
-    parser.add_argument("index", metavar="INDEX", type=_existing_file, help="the index file")
+    _add_index_argument(parser)
     parser.add_argument(
         "mesh", metavar="MESH_FILE", nargs="?", type=_existing_file, help="a mesh file to query"
     )
@@ -295,7 +307,8 @@ def _query_parser(commands) -> None:
     parser.set_defaults(run=_run_query)
 
 
-def _report_options(parser) -> None:
+def _add_report_options(parser) -> None:
+    """What ``evaluate`` writes on request: JSON, CSV, the plots, the HTML report."""
     parser.add_argument(
         "--json", type=_output_file(".json"), metavar="PATH", help="every measure, as JSON"
     )
@@ -342,8 +355,8 @@ def _evaluate_parser(commands) -> None:
             "(failed), are left out, with a note on standard error."
         ),
     )
-    parser.add_argument("index", metavar="INDEX", type=_existing_file, help="the index file")
-    _kinds_option(parser, "default: every kind the index holds")
+    _add_index_argument(parser)
+    _add_kinds_option(parser, "default: every kind the index holds")
     parser.add_argument(
         "--labels",
         type=_existing_file,
@@ -351,7 +364,7 @@ def _evaluate_parser(commands) -> None:
         help="class labels instead of the index's: a CSV with columns file (relative to the "
         "CSV) and class_name, listing exactly the index's models",
     )
-    _report_options(parser)
+    _add_report_options(parser)
     parser.set_defaults(run=_run_evaluate)
 
 
@@ -361,7 +374,7 @@ def _info_parser(commands) -> None:
         help="what an index holds",
         description="The models, classes, parameter sets and failures of INDEX.",
     )
-    parser.add_argument("index", metavar="INDEX", type=_existing_file, help="the index file")
+    _add_index_argument(parser)
     parser.add_argument("--json", action="store_true", help="as JSON on standard output")
     parser.set_defaults(run=_run_info)
 
@@ -379,13 +392,7 @@ def _demo_parser(commands) -> None:
         ),
     )
     parser.add_argument("--out", type=folder_path, default="out", help="output folder (out/)")
-    parser.add_argument(
-        "--jobs",
-        type=int_at_least(1),
-        default=2,
-        metavar="N",
-        help="worker processes describing meshes (2)",
-    )
+    _add_jobs_option(parser, 2, "worker processes describing meshes (2)")
     parser.add_argument(
         "--per-class",
         type=int_at_least(2),
@@ -400,13 +407,8 @@ def _demo_parser(commands) -> None:
         metavar="CLASS",
         help=f"which families, among {', '.join(ng.synthetic_classes())} (all)",
     )
-    _kinds_option(parser, f"default: {' '.join(DEFAULT_KINDS)}")
-    parser.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="progress bar on standard error (default: when it is a terminal)",
-    )
+    _add_kinds_option(parser, f"default: {' '.join(DEFAULT_KINDS)}")
+    _add_progress_option(parser)
     parser.set_defaults(run=_run_demo)
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -481,6 +482,30 @@ def test_bad_arguments_and_inputs_are_one_line_exit_2_and_write_nothing(
         _one_error_line(capsys, fragment)
         assert _tree(work) == set(), argv
     assert (_tree(inputs), built[1].read_bytes()) == before
+
+
+def test_the_arguments_several_commands_take_read_alike_in_each(monkeypatch, capsys):
+    monkeypatch.setenv("COLUMNS", "200")  # one line per option
+
+    def entries(command: str) -> str:
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        return capsys.readouterr().out
+
+    shared = {
+        r"INDEX\s+the index file": ("query", "evaluate", "info"),
+        r"--kinds KIND \[KIND \.\.\.\]\s+descriptor kinds, among ": ("index", "evaluate", "demo"),
+        r"--jobs N\s+worker processes": ("index", "demo"),
+        r"--progress, --no-progress\s+progress bar on standard error \(default: when it is a "
+        r"terminal\)": ("index", "demo"),
+    }
+    for entry, commands in shared.items():
+        for command in commands:
+            assert re.search(rf"^  {entry}", entries(command), re.MULTILINE), (entry, command)
+    for command in ("index", "demo"):
+        argv = [command, "--jobs", "0"] + (["a", "b.sqlite"] if command == "index" else [])
+        assert main(argv) == 2
+        _one_error_line(capsys, "argument --jobs: must be an integer >= 1, got 0")
 
 
 def test_ctrl_c_exits_130(built, tmp_path, monkeypatch, capsys):
