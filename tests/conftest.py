@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sqlite3
 from pathlib import Path
 
 import numpy as np
@@ -94,3 +95,33 @@ def eigen_tolerance(op) -> float:
     """Absolute accuracy of dense eigenvalues of (A, B) for diagonal B: n eps ||B^-1 A||_1."""
     scaled = sp.diags(1.0 / op.mass.diagonal()) @ op.stiffness
     return op.n_dofs * np.finfo(float).eps * one_norm(scaled)
+
+
+# ----------------------------------------------------------------------------------------------
+# Retrieval
+
+#: The tables of a retrieval index file (`retrieval.index`).
+INDEX_TABLES = ("meta", "models", "parameter_sets", "descriptors", "failures")
+
+
+def index_content(path: Path) -> dict:
+    """Every row of every table of a retrieval index file, as SQLite holds them."""
+    connection = sqlite3.connect(path)
+    try:
+        return {
+            table: connection.execute(f"SELECT * FROM {table} ORDER BY 1, 2").fetchall()
+            for table in INDEX_TABLES
+        }
+    finally:
+        connection.close()
+
+
+@pytest.fixture(scope="session")
+def small_collection(tmp_path_factory) -> Path:
+    """Six models of three classes in the datasets layout; returns the labels.csv.
+
+    Shared by the retrieval tests: copy it (its folder, ``labels.parent``) before changing it.
+    """
+    folder = tmp_path_factory.mktemp("small_collection")
+    meshes = ng.synthetic_collection(2, classes=["torus", "ellipsoid", "capsule"], resolution=600)
+    return ng.write_collection(meshes, folder)

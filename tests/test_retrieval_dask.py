@@ -4,6 +4,7 @@ cannot be reached, is lost, or runs workers of another nodalgraph version."""
 
 from __future__ import annotations
 
+import shutil
 import socket
 import sqlite3
 import threading
@@ -16,10 +17,10 @@ import pytest
 
 import nodalgraph as ng
 import retrieval
+from tests.conftest import index_content
 
 #: Small parameters, so that a model takes a fraction of a second.
 KINDS = {"shape_dna": {"n_eigenvalues": 8}, "nodal_graph": {"k": 10, "bands": 3}}
-TABLES = ("meta", "models", "parameter_sets", "descriptors", "failures")
 BROKEN = "OFF\n3 1 0\n0 0 0\n1 0 0\n"
 
 
@@ -39,11 +40,12 @@ def client(cluster):
 
 
 @pytest.fixture(scope="module")
-def collection(tmp_path_factory) -> Path:
-    """Six models of three classes and a broken mesh, in the datasets layout: the labels.csv."""
+def collection(small_collection, tmp_path_factory) -> Path:
+    """The six models of `small_collection` and a broken mesh, in the datasets layout: the
+    labels.csv."""
     folder = tmp_path_factory.mktemp("collection")
-    meshes = ng.synthetic_collection(2, classes=["torus", "ellipsoid", "capsule"], resolution=500)
-    labels = ng.write_collection(meshes, folder)
+    shutil.copytree(small_collection.parent, folder, dirs_exist_ok=True)
+    labels = folder / small_collection.name
     (folder / "meshes" / "broken.off").write_text(BROKEN)
     with labels.open("a", newline="") as handle:
         handle.write("broken_000,meshes/broken.off,broken\n")
@@ -58,18 +60,6 @@ def reference(collection, tmp_path_factory) -> Path:
     return path
 
 
-def content(path: Path) -> dict:
-    """Every row of every table of an index file, as SQLite holds them."""
-    connection = sqlite3.connect(path)
-    try:
-        return {
-            table: connection.execute(f"SELECT * FROM {table} ORDER BY 1, 2").fetchall()
-            for table in TABLES
-        }
-    finally:
-        connection.close()
-
-
 @pytest.mark.slow
 def test_a_cluster_run_stores_exactly_what_a_local_run_stores(
     client, collection, reference, tmp_path
@@ -79,7 +69,7 @@ def test_a_cluster_run_stores_exactly_what_a_local_run_stores(
     assert (summary.models, summary.computed, summary.failed, summary.skipped) == (7, 6, 1, 0)
     # Every table to the bit: descriptor blobs and headers, models with their counts, labels
     # and metadata, parameter sets, and the broken mesh's failures with their messages.
-    assert content(path) == content(reference)
+    assert index_content(path) == index_content(reference)
     broken = str(collection.parent / "meshes" / "broken.off")
     assert {(f.path, f.kind, f.error) for f in summary.failures} == {
         ("meshes/broken.off", kind, "MeshError") for kind in KINDS
@@ -88,7 +78,7 @@ def test_a_cluster_run_stores_exactly_what_a_local_run_stores(
     assert all(failure.message.startswith(f"{broken}:") for failure in summary.failures)
     again = retrieval.build_index(collection, path, KINDS, scheduler=client)
     assert (again.computed, again.failed, again.skipped) == (0, 0, 7)
-    assert content(path) == content(reference)
+    assert index_content(path) == index_content(reference)
     assert client.status == "running"  # a client given is left open
 
 
@@ -101,7 +91,7 @@ def test_workers_of_another_nodalgraph_version_are_refused(client, collection, t
             retrieval.build_index(collection, path, KINDS, scheduler=client)
     finally:
         client.run(exec, f"import nodalgraph; nodalgraph.__version__ = {ng.__version__!r}", {})
-    assert content(path)["descriptors"] == [] and content(path)["failures"] == []
+    assert index_content(path)["descriptors"] == [] and index_content(path)["failures"] == []
 
 
 @pytest.mark.slow
@@ -155,7 +145,7 @@ def test_a_lost_connection_stops_the_run_and_a_new_one_resumes_it(
     four of the seven tasks are out then): the run stops with one clear error, keeps what it
     committed, and the next run on the cluster completes the very database of a local run."""
     path = tmp_path / "index.sqlite"
-    total = len(content(reference)["descriptors"])
+    total = len(index_content(reference)["descriptors"])
     lost = distributed.Client(cluster, set_as_default=False)
 
     def close_after_the_first_commit():
@@ -177,7 +167,7 @@ def test_a_lost_connection_stops_the_run_and_a_new_one_resumes_it(
     assert 0 < committed(path) < total
     summary = retrieval.build_index(collection, path, KINDS, scheduler=client)
     assert 0 < summary.skipped < 7
-    assert content(path) == content(reference)
+    assert index_content(path) == index_content(reference)
 
 
 def committed(path: Path) -> int:

@@ -24,36 +24,16 @@ import pytest
 
 import nodalgraph as ng
 import retrieval
+from tests.conftest import index_content
 
 #: Small parameters, so that a model takes a fraction of a second.
 KINDS = {"shape_dna": {"n_eigenvalues": 10}, "nodal_graph": {"k": 20, "bands": 4}}
-TABLES = ("meta", "models", "parameter_sets", "descriptors", "failures")
 REPOSITORY = Path(retrieval.__file__).resolve().parents[1]
-
-
-@pytest.fixture(scope="module")
-def collection(tmp_path_factory) -> Path:
-    """Six models of three classes in the datasets layout; returns the labels.csv."""
-    folder = tmp_path_factory.mktemp("collection")
-    meshes = ng.synthetic_collection(2, classes=["torus", "ellipsoid", "capsule"], resolution=600)
-    return ng.write_collection(meshes, folder)
 
 
 def copy_collection(collection: Path, target: Path) -> Path:
     shutil.copytree(collection.parent, target)
     return target / collection.name
-
-
-def content(path: Path) -> dict:
-    """Every row of every table of an index file, as SQLite holds them."""
-    connection = sqlite3.connect(path)
-    try:
-        return {
-            table: connection.execute(f"SELECT * FROM {table} ORDER BY 1, 2").fetchall()
-            for table in TABLES
-        }
-    finally:
-        connection.close()
 
 
 def csv_rows(labels: Path) -> list[dict]:
@@ -65,9 +45,9 @@ def csv_rows(labels: Path) -> list[dict]:
 # What an index holds
 
 
-def test_index_of_a_csv_holds_the_models_and_their_exact_descriptors(collection, tmp_path):
-    summary = retrieval.build_index(collection, tmp_path / "index.sqlite", KINDS)
-    rows = csv_rows(collection)
+def test_index_of_a_csv_holds_the_models_and_their_exact_descriptors(small_collection, tmp_path):
+    summary = retrieval.build_index(small_collection, tmp_path / "index.sqlite", KINDS)
+    rows = csv_rows(small_collection)
     assert (summary.models, summary.computed, summary.skipped, summary.failed) == (6, 6, 0, 0)
     with pytest.raises(dataclasses.FrozenInstanceError):
         summary.computed = 0
@@ -79,7 +59,7 @@ def test_index_of_a_csv_holds_the_models_and_their_exact_descriptors(collection,
             {"model_id": row["model_id"]} for row in rows
         ]
         for model in models:
-            file = collection.parent / model.path
+            file = small_collection.parent / model.path
             assert model.file == file.resolve()
             assert model.sha256 == hashlib.sha256(file.read_bytes()).hexdigest()
             mesh = ng.load_mesh(file)
@@ -117,9 +97,9 @@ def test_index_of_a_csv_holds_the_models_and_their_exact_descriptors(collection,
         assert "shape_dna" in info.format()
 
 
-def test_default_kinds_share_one_spectrum_as_fusion_members(collection, tmp_path):
+def test_default_kinds_share_one_spectrum_as_fusion_members(small_collection, tmp_path):
     """Kinds asked with their defaults are the members of one fusion of the same mesh."""
-    retrieval.build_index(collection, tmp_path / "index.sqlite", ("shape_dna", "hks"))
+    retrieval.build_index(small_collection, tmp_path / "index.sqlite", ("shape_dna", "hks"))
     with retrieval.Index(tmp_path / "index.sqlite") as index:
         model = index.models()[0]
         fusion = ng.describe(ng.load_mesh(model.file), "fusion", kinds=("shape_dna", "hks"))
@@ -149,9 +129,9 @@ def test_a_member_failing_on_a_small_mesh_does_not_fail_the_others(tmp_path):
         assert len(index.descriptors("hks")[1]) == 0
 
 
-def test_max_vertices_simplifies_before_describing(collection, tmp_path):
+def test_max_vertices_simplifies_before_describing(small_collection, tmp_path):
     summary = retrieval.build_index(
-        collection,
+        small_collection,
         tmp_path / "index.sqlite",
         {"shape_dna": {"n_eigenvalues": 10}},
         max_vertices=300,
@@ -167,10 +147,12 @@ def test_max_vertices_simplifies_before_describing(collection, tmp_path):
         assert ng.descriptor_distance(descriptors[0], expected) == 0.0
 
 
-def test_a_folder_is_searched_recursively_and_a_broken_mesh_is_a_failure(collection, tmp_path):
+def test_a_folder_is_searched_recursively_and_a_broken_mesh_is_a_failure(
+    small_collection, tmp_path
+):
     folder = tmp_path / "folder"
     (folder / "sub" / "deeper").mkdir(parents=True)
-    files = sorted((collection.parent / "meshes").iterdir())
+    files = sorted((small_collection.parent / "meshes").iterdir())
     shutil.copy(files[0], folder / "a.off")
     with gzip.open(folder / "sub" / "b.OFF.gz", "wb") as handle:
         handle.write(files[1].read_bytes())
@@ -204,15 +186,15 @@ def test_a_folder_is_searched_recursively_and_a_broken_mesh_is_a_failure(collect
 
 
 def test_unchanged_files_are_skipped_changed_ones_and_new_parameters_recomputed(
-    collection, tmp_path
+    small_collection, tmp_path
 ):
-    labels = copy_collection(collection, tmp_path / "data")
+    labels = copy_collection(small_collection, tmp_path / "data")
     path = tmp_path / "index.sqlite"
     retrieval.build_index(labels, path, KINDS)
-    before = content(path)
+    before = index_content(path)
     again = retrieval.build_index(labels, path, KINDS)
     assert (again.computed, again.skipped, again.removed) == (0, 6, 0)
-    assert content(path) == before
+    assert index_content(path) == before
 
     # Descriptors made by another nodalgraph version are made again.
     connection = sqlite3.connect(path)
@@ -220,7 +202,7 @@ def test_unchanged_files_are_skipped_changed_ones_and_new_parameters_recomputed(
     connection.commit()
     connection.close()
     assert retrieval.build_index(labels, path, KINDS).computed > 0
-    assert content(path) == before
+    assert index_content(path) == before
 
     changed = labels.parent / csv_rows(labels)[2]["file"]
     ng.icosphere(2).to_trimesh().export(changed, file_type="off")
@@ -234,7 +216,7 @@ def test_unchanged_files_are_skipped_changed_ones_and_new_parameters_recomputed(
         expected = ng.describe(ng.load_mesh(changed), "shape_dna", n_eigenvalues=10)
         assert ng.descriptor_distance(descriptors[list(ids).index(model.id)], expected) == 0.0
         # The old content's descriptors are gone: one per model and set.
-        assert len(content(path)["descriptors"]) == 12
+        assert len(index_content(path)["descriptors"]) == 12
 
     fourth = retrieval.build_index(labels, path, {"shape_dna": {"n_eigenvalues": 12}})
     assert fourth.computed == 6
@@ -258,10 +240,10 @@ def test_unchanged_files_are_skipped_changed_ones_and_new_parameters_recomputed(
         assert [model.path for model in index.models()] == [row["file"] for row in rows[1:]]
 
 
-def test_progress_bar_on_request(collection, tmp_path, capsys):
-    retrieval.build_index(collection, tmp_path / "index.sqlite", KINDS, progress=True)
+def test_progress_bar_on_request(small_collection, tmp_path, capsys):
+    retrieval.build_index(small_collection, tmp_path / "index.sqlite", KINDS, progress=True)
     assert "6/6" in capsys.readouterr().err
-    retrieval.build_index(collection, tmp_path / "index.sqlite", KINDS, progress=False)
+    retrieval.build_index(small_collection, tmp_path / "index.sqlite", KINDS, progress=False)
     assert capsys.readouterr().err == ""
 
 
@@ -331,7 +313,7 @@ def test_killed_runs_resume_to_the_same_database(tmp_path):
     labels = ng.write_collection(meshes, tmp_path / "data")
     reference = tmp_path / "reference.sqlite"
     retrieval.build_index(labels, reference, KINDS)
-    total = len(content(reference)["descriptors"])
+    total = len(index_content(reference)["descriptors"])
     path = tmp_path / "index.sqlite"
     rng = random.Random(0)
     kills = []
@@ -362,15 +344,15 @@ def test_killed_runs_resume_to_the_same_database(tmp_path):
     connection = sqlite3.connect(path)
     assert connection.execute("PRAGMA integrity_check").fetchone() == ("ok",)
     connection.close()
-    assert content(path) == content(reference)
+    assert index_content(path) == index_content(reference)
 
 
 @pytest.mark.slow
-def test_two_concurrent_writers_leave_one_sound_index(collection, tmp_path):
+def test_two_concurrent_writers_leave_one_sound_index(small_collection, tmp_path):
     reference = tmp_path / "reference.sqlite"
-    retrieval.build_index(collection, reference, KINDS)
+    retrieval.build_index(small_collection, reference, KINDS)
     path = tmp_path / "index.sqlite"
-    processes = [start_build(tmp_path, collection, path, jobs) for jobs in (1, 2)]
+    processes = [start_build(tmp_path, small_collection, path, jobs) for jobs in (1, 2)]
     for process in processes:
         _, errors = process.communicate(timeout=180)
         assert process.returncode == 0, errors
@@ -378,25 +360,25 @@ def test_two_concurrent_writers_leave_one_sound_index(collection, tmp_path):
     assert connection.execute("PRAGMA integrity_check").fetchone() == ("ok",)
     paths = [row[0] for row in connection.execute("SELECT path FROM models")]
     connection.close()
-    assert sorted(paths) == sorted(row["file"] for row in csv_rows(collection))
-    assert content(path) == content(reference)
+    assert sorted(paths) == sorted(row["file"] for row in csv_rows(small_collection))
+    assert index_content(path) == index_content(reference)
 
 
-def test_a_writer_locked_out_too_long_gets_a_clear_error(collection, tmp_path):
+def test_a_writer_locked_out_too_long_gets_a_clear_error(small_collection, tmp_path):
     path = tmp_path / "index.sqlite"
-    retrieval.build_index(collection, path, KINDS)
-    before = content(path)
+    retrieval.build_index(small_collection, path, KINDS)
+    before = index_content(path)
     other = sqlite3.connect(path, isolation_level=None)
     other.execute("BEGIN IMMEDIATE")  # another writer holds the lock
     try:
         with pytest.raises(retrieval.RetrievalError, match="locked by another process"):
-            retrieval.build_index(collection, path, {"shape_dna": {}}, timeout=0.2)
+            retrieval.build_index(small_collection, path, {"shape_dna": {}}, timeout=0.2)
         with retrieval.Index(path) as index:  # readers are not blocked (WAL)
             assert len(index.descriptors("shape_dna")[1]) == 6
     finally:
         other.execute("ROLLBACK")
         other.close()
-    assert content(path) == before
+    assert index_content(path) == before
 
 
 # ----------------------------------------------------------------------------------------------
@@ -436,21 +418,21 @@ def hostile_files(tmp_path: Path, collection: Path) -> dict:
     return made
 
 
-def test_hostile_database_files_are_refused_and_left_untouched(collection, tmp_path):
-    for what, path in hostile_files(tmp_path, collection).items():
+def test_hostile_database_files_are_refused_and_left_untouched(small_collection, tmp_path):
+    for what, path in hostile_files(tmp_path, small_collection).items():
         before = path.read_bytes()
         with pytest.raises(retrieval.RetrievalError, match=str(path)) as raised:
             with retrieval.Index(path) as index:
                 index.descriptors("shape_dna")
         with pytest.raises(retrieval.RetrievalError, match=str(path)):
-            retrieval.build_index(collection, path, KINDS)
+            retrieval.build_index(small_collection, path, KINDS)
         assert path.read_bytes() == before, what
         assert isinstance(raised.value, ng.NodalGraphError)
 
 
-def test_hostile_rows_give_a_clear_error_and_nothing_is_unpickled(collection, tmp_path):
+def test_hostile_rows_give_a_clear_error_and_nothing_is_unpickled(small_collection, tmp_path):
     path = tmp_path / "index.sqlite"
-    retrieval.build_index(collection, path, KINDS)
+    retrieval.build_index(small_collection, path, KINDS)
     marker = tmp_path / "executed"
 
     class Payload:
@@ -489,12 +471,12 @@ def test_hostile_rows_give_a_clear_error_and_nothing_is_unpickled(collection, tm
     assert not marker.exists()
 
 
-def test_sql_in_paths_and_labels_is_data(collection, tmp_path):
+def test_sql_in_paths_and_labels_is_data(small_collection, tmp_path):
     folder = tmp_path / "data"
     folder.mkdir()
     names = ["x'); DROP TABLE models; --.off", 'y"; DELETE FROM descriptors; --.off']
     labels = ["a' OR '1'='1", "b'); DROP TABLE parameter_sets; --"]
-    files = sorted((collection.parent / "meshes").iterdir())
+    files = sorted((small_collection.parent / "meshes").iterdir())
     for name, file in zip(names, files, strict=False):
         shutil.copy(file, folder / name)
     with (folder / "labels.csv").open("w", newline="") as handle:
@@ -516,7 +498,7 @@ def test_sql_in_paths_and_labels_is_data(collection, tmp_path):
 # Bad arguments
 
 
-def test_bad_arguments_raise_one_retrieval_error(collection, tmp_path):
+def test_bad_arguments_raise_one_retrieval_error(small_collection, tmp_path):
     path = tmp_path / "index.sqlite"
     bad_csv = tmp_path / "bad.csv"
     bad_csv.write_text("path,label\na.off,x\n")
@@ -526,15 +508,24 @@ def test_bad_arguments_raise_one_retrieval_error(collection, tmp_path):
         (lambda: retrieval.build_index(tmp_path / "nothing", path, KINDS), "neither a folder"),
         (lambda: retrieval.build_index(bad_csv, path, KINDS), "file, class_name"),
         (lambda: retrieval.build_index(missing_csv, path, KINDS), "nowhere.off"),
-        (lambda: retrieval.build_index(collection, path, ("spectra",)), "unknown descriptor"),
-        (lambda: retrieval.build_index(collection, path, ()), "at least one"),
-        (lambda: retrieval.build_index(collection, path, {"hks": 3}), "must be a mapping"),
-        (lambda: retrieval.build_index(collection, path, KINDS, jobs=0), "jobs"),
-        (lambda: retrieval.build_index(collection, path, KINDS, jobs=10**20), "jobs: .* 1024"),
-        (lambda: retrieval.build_index(collection, path, KINDS, max_vertices=-1), "max_vertices"),
-        (lambda: retrieval.build_index(collection, path, KINDS, prune="no"), "prune"),
-        (lambda: retrieval.build_index(collection, path, KINDS, progress=1), "progress"),
-        (lambda: retrieval.build_index(collection, path, KINDS, timeout=float("nan")), "timeout"),
+        (lambda: retrieval.build_index(small_collection, path, ("spectra",)), "unknown descriptor"),
+        (lambda: retrieval.build_index(small_collection, path, ()), "at least one"),
+        (lambda: retrieval.build_index(small_collection, path, {"hks": 3}), "must be a mapping"),
+        (lambda: retrieval.build_index(small_collection, path, KINDS, jobs=0), "jobs"),
+        (
+            lambda: retrieval.build_index(small_collection, path, KINDS, jobs=10**20),
+            "jobs: .* 1024",
+        ),
+        (
+            lambda: retrieval.build_index(small_collection, path, KINDS, max_vertices=-1),
+            "max_vertices",
+        ),
+        (lambda: retrieval.build_index(small_collection, path, KINDS, prune="no"), "prune"),
+        (lambda: retrieval.build_index(small_collection, path, KINDS, progress=1), "progress"),
+        (
+            lambda: retrieval.build_index(small_collection, path, KINDS, timeout=float("nan")),
+            "timeout",
+        ),
         (lambda: retrieval.Index(tmp_path / "absent.sqlite"), "does not exist"),
         (lambda: retrieval.Index(tmp_path), "not a file"),
     ]
@@ -549,9 +540,9 @@ def test_bad_arguments_raise_one_retrieval_error(collection, tmp_path):
         ({"fusion": {"kinds": ["hks", "nope"]}}, "kinds"),
     ):
         with pytest.raises(retrieval.RetrievalError, match=message):
-            retrieval.build_index(collection, path, kinds)
+            retrieval.build_index(small_collection, path, kinds)
     assert not path.exists()
-    retrieval.build_index(collection, path, KINDS)
+    retrieval.build_index(small_collection, path, KINDS)
     with retrieval.Index(path) as index:
         with pytest.raises(retrieval.RetrievalError, match="no 'hks' descriptors"):
             index.descriptors("hks")

@@ -34,13 +34,11 @@ RELATIVE = 1e-12
 
 
 @pytest.fixture(scope="module")
-def indexed(tmp_path_factory):
-    """Six models of three classes; returns (index file, labels.csv)."""
-    folder = tmp_path_factory.mktemp("query")
-    meshes = ng.synthetic_collection(2, classes=["torus", "ellipsoid", "capsule"], resolution=600)
-    labels = ng.write_collection(meshes, folder / "collection")
-    retrieval.build_index(labels, folder / "index.sqlite", KINDS)
-    return folder / "index.sqlite", labels
+def indexed(small_collection, tmp_path_factory):
+    """The index of `small_collection`; returns (index file, labels.csv)."""
+    path = tmp_path_factory.mktemp("query") / "index.sqlite"
+    retrieval.build_index(small_collection, path, KINDS)
+    return path, small_collection
 
 
 @pytest.fixture(scope="module")
