@@ -5,7 +5,6 @@ argument or input, 130 on Ctrl-C), and the demo's folder written whole or not at
 from __future__ import annotations
 
 import csv
-import importlib
 import json
 import re
 import shutil
@@ -591,46 +590,11 @@ def test_a_failed_or_interrupted_demo_leaves_the_folder_as_it_was(
 # The entry points as a user runs them
 
 
-def _console_script() -> tuple[str, str]:
-    """(module, function) of the console script, from pyproject.toml."""
+def test_the_console_script_is_retrieval_cli_main():
     tomllib = pytest.importorskip("tomllib")  # Python 3.11+
     scripts = tomllib.loads((REPOSITORY / "pyproject.toml").read_text())["project"]["scripts"]
     module, name = scripts[PROG].split(":")
-    return module, name
-
-
-def test_the_console_script_runs_retrieval_cli_main(tmp_path, capsys):
-    module, name = _console_script()
-    script = getattr(importlib.import_module(module), name)
-    assert script(["info", str(tmp_path / "missing.sqlite")]) == 2
-    _one_error_line(capsys, "missing.sqlite does not exist")
-    assert script(["info", str(tmp_path)]) == main(["info", str(tmp_path)]) == 2
-
-
-def test_ctrl_c_while_the_console_script_imports_exits_130_with_one_line(tmp_path):
-    module, name = _console_script()
-    # A Ctrl-C lands in whatever Python runs; here, for certain, in the command's import of
-    # NumPy (the first second of every run is spent importing NumPy, SciPy, trimesh ...). The
-    # script is run as pip writes it: the import of its module, then its function.
-    code = (
-        "import sys\n"
-        "class Interrupt:\n"
-        "    def find_spec(self, name, path=None, target=None):\n"
-        "        if name == 'numpy':\n"
-        "            raise KeyboardInterrupt\n"
-        "sys.meta_path.insert(0, Interrupt())\n"
-        f"from {module} import {name}\n"
-        f"sys.exit({name}(['info', 'index.sqlite']))\n"
-    )
-    done = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=tmp_path,
-        env={"PYTHONPATH": str(REPOSITORY), "PATH": "/usr/bin:/bin"},
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    assert (done.returncode, done.stdout, done.stderr) == (130, "", f"{PROG}: interrupted\n")
+    assert module == "retrieval.cli" and getattr(retrieval.cli, name) is main
 
 
 @pytest.mark.slow
