@@ -42,6 +42,7 @@ The kinds
 from __future__ import annotations
 
 import math
+import sys
 import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -283,12 +284,21 @@ def _check_int(where: str, name: str, value, low: int, high: int | None = None) 
 
 
 def _check_positive(where: str, name: str, value) -> float:
+    """A real parameter as a float: finite and at least the smallest normal float. A subnormal
+    one is refused with 0: it holds a few bits at most, and its products underflow to 0 (a
+    fusion weight of 5e-324 made every distance 0)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real):
         raise DescriptorError(f"{where}: {name} must be a number, got {value!r}")
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise DescriptorError(f"{where}: {name} must be finite and > 0, got {value!r}")
-    return value
+    try:
+        number = float(value)
+    except OverflowError:  # an int beyond float's range
+        number = math.inf
+    if not (math.isfinite(number) and number >= sys.float_info.min):
+        raise DescriptorError(
+            f"{where}: {name} must be finite and > 0 (a normal float, at least "
+            f"{sys.float_info.min!r}), got {value!r}"
+        )
+    return number
 
 
 # ----------------------------------------------------------------------------------------------

@@ -242,7 +242,8 @@ def _index_parser(commands) -> None:
 
 
 def _weight(text: str) -> tuple[str, float]:
-    """``--fuse KIND=WEIGHT``: a kind other than fusion and a finite positive weight."""
+    """``--fuse KIND=WEIGHT``: a kind other than fusion and a weight that is a finite normal
+    float > 0 (as `retrieval.Searcher` and `nodalgraph.describe` take)."""
     kind, equals, weight = text.partition("=")
     kinds = [name for name in ng.DESCRIPTOR_KINDS if name != "fusion"]
     if not equals or kind not in kinds:
@@ -253,8 +254,11 @@ def _weight(text: str) -> tuple[str, float]:
         value = float(weight)
     except ValueError:
         value = math.nan
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"the weight of {kind} must be a number > 0, got {text!r}")
+    if not (math.isfinite(value) and value >= sys.float_info.min):
+        raise argparse.ArgumentTypeError(
+            f"the weight of {kind} must be a finite number > 0 (a normal float, at least "
+            f"{sys.float_info.min!r}), got {text!r}"
+        )
     return kind, value
 
 

@@ -21,6 +21,7 @@ import hashlib
 import json
 import math
 import os
+import sys
 import tempfile
 import threading
 import warnings
@@ -260,9 +261,13 @@ def _check_weights(kind: Mapping) -> dict:
             value = float(weight) if isinstance(weight, Real) else math.nan
         except OverflowError:  # an int beyond float's range
             value = math.inf
-        if isinstance(weight, bool | np.bool_) or not (math.isfinite(value) and value > 0):
+        # A subnormal weight is refused as `nodalgraph.describe` refuses it: its products
+        # underflow (5e-324 made every distance 0, ranked by id).
+        normal = math.isfinite(value) and value >= sys.float_info.min
+        if isinstance(weight, bool | np.bool_) or not normal:
             raise RetrievalError(
-                f"kind: the weight of {name!r} must be a finite number > 0, got {weight!r}"
+                f"kind: the weight of {name!r} must be a finite number > 0 (a normal float, at "
+                f"least {sys.float_info.min!r}), got {weight!r}"
             )
         weights[name] = value
     return weights
@@ -456,8 +461,8 @@ class Searcher:
     Raises
     ------
     RetrievalError
-        An unknown kind or one the index does not hold, weights not positive and finite,
-        parameters that pick no set, faiss missing for ``approximate=True``.
+        An unknown kind or one the index does not hold, weights that are not finite normal
+        floats > 0, parameters that pick no set, faiss missing for ``approximate=True``.
 
     Examples
     --------

@@ -290,6 +290,15 @@ def test_p3_operator_open_surface_and_two_components():
         (lambda s: ng.describe(s, "fusion", kinds=("hks", "hks")), "distinct kinds"),
         (lambda s: ng.describe(s, "fusion", kinds="hks"), "sequence of kind names"),
         (lambda s: ng.describe(s, "fusion", kinds=("hks",), weights=(1, 2)), "one each"),
+        (
+            lambda s: ng.describe(s, "fusion", kinds=("shape_dna", "hks"), weights=(5e-324, 1)),
+            r"weights must be finite and > 0 \(a normal float, at least 2.2250738585072014e-308\)",
+        ),
+        (
+            lambda s: ng.describe(s, "fusion", kinds=("shape_dna", "hks"), weights=(10**400, 1)),
+            "weights must be finite and > 0",
+        ),
+        (lambda s: ng.describe(s, "hks", log_range=1e-310), "log_range must be finite and > 0"),
     ],
 )
 def test_bad_arguments(call, match, blob_spectrum):

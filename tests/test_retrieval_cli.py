@@ -441,6 +441,10 @@ def _bad_cases(built, tmp_path: Path) -> list[tuple[list[str], str]]:
         (["query", str(index), "--id", "1", "-k", "0"], "argument -k/--k"),
         (["query", str(index), "--id", "1", "--fuse", "hks"], "expected KIND=WEIGHT"),
         (["query", str(index), "--id", "1", "--fuse", "hks=0"], "the weight of hks"),
+        (
+            ["query", str(index), "--id", "1", "--fuse", "hks=5e-324", "shape_dna=1"],
+            "argument --fuse: the weight of hks must be a finite number > 0 (a normal float",
+        ),
         (["query", str(index), "--id", "1", "--fuse", "fusion=1"], "expected KIND=WEIGHT"),
         (["query", str(index), "--id", "1", "--fuse", "hks=1", "hks=2"], "repeated: hks"),
         (["query", str(index), "--id", "1", "--kind", "hks", "--fuse", "hks=1"], "not allowed"),

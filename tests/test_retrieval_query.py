@@ -419,6 +419,8 @@ def test_bad_searchers_raise_one_retrieval_error(index, tmp_path):
         (({"hks": True},), {}, "finite number > 0"),
         (({"hks": "1"},), {}, "finite number > 0"),
         (({"hks": 10**400},), {}, "finite number > 0"),
+        (({"hks": 5e-324},), {}, r"'hks' must be a finite number > 0 \(a normal float"),
+        (({"hks": np.float64(1e-310), "shape_dna": 1.0},), {}, "a normal float"),
         (("shape_dna",), {"parameters": {"n_eigenvalues": 99}}, "0 'shape_dna' parameter sets"),
         (("shape_dna",), {"parameters": 5}, "parameters: expected a mapping"),
         (({"hks": 1.0},), {"parameters": {"shape_dna": {}}}, "not kinds of the fusion"),
@@ -430,6 +432,9 @@ def test_bad_searchers_raise_one_retrieval_error(index, tmp_path):
     for args, keywords, match in cases:
         with pytest.raises(retrieval.RetrievalError, match=match):
             retrieval.Searcher(index, *args, **keywords)
+    # The smallest normal float is a weight (only the weights' ratios change the ranking).
+    tiny = retrieval.Searcher(index, {"hks": sys.float_info.min, "shape_dna": 1.0})
+    assert dict(tiny.kind) == {"hks": sys.float_info.min, "shape_dna": 1.0}
     with pytest.raises(retrieval.RetrievalError, match="index: expected a retrieval.Index"):
         retrieval.Searcher(3.5, "shape_dna")
     with pytest.raises(retrieval.RetrievalError, match="missing.sqlite"):
