@@ -13,6 +13,9 @@ query
 metrics
     The Princeton Shape Benchmark measures of a distance matrix against class labels
     (`retrieval_measures`).
+hubness
+    `mutual_proximity`: distances rescaled by each model's spread over the collection, which
+    reduces hubs (Schnitzer et al. 2012); evaluated beside the plain distances.
 evaluate
     The measures of several descriptor kinds side by side (`evaluate` -> `Evaluation`): the
     terminal table, JSON and CSV.
@@ -38,6 +41,7 @@ from __future__ import annotations
 
 from .errors import RetrievalError
 from .evaluate import Evaluation, evaluate
+from .hubness import mutual_proximity
 from .index import (
     Failure,
     Index,
@@ -78,6 +82,7 @@ __all__ = [
     "build_index",
     "evaluate",
     "mesh_files",
+    "mutual_proximity",
     "plot_distance_matrix",
     "plot_precision_recall",
     "query",

@@ -51,6 +51,7 @@ from nodalgraph.cli import (
 from nodalgraph.descriptors import FUSION_KINDS, MESH_DEFAULTS
 
 from .evaluate import Evaluation, evaluate
+from .hubness import mutual_proximity
 from .index import BUSY_TIMEOUT, Failure, Index, Model, build_index
 from .output import output_path
 from .plots import plot_distance_matrix, plot_precision_recall
@@ -368,6 +369,13 @@ def _evaluate_parser(commands) -> None:
         help="class labels instead of the index's: a CSV with columns file (relative to the "
         "CSV) and class_name, listing exactly the index's models",
     )
+    parser.add_argument(
+        "--mutual-proximity",
+        action="store_true",
+        help="also rank by each kind's mutual proximity, rows KIND+mp: every distance rescaled "
+        "by both models' spread of distances over the collection, against hubs (Schnitzer et "
+        "al. 2012; retrieval.mutual_proximity)",
+    )
     _add_report_options(parser)
     parser.set_defaults(run=_run_evaluate)
 
@@ -589,12 +597,17 @@ def _labels_from_csv(csv_path: Path, models: tuple[Model, ...]) -> dict[int, str
 
 
 def _evaluation(
-    index: Index, kinds: tuple[str, ...] | None, labels: dict | None = None
+    index: Index,
+    kinds: tuple[str, ...] | None,
+    labels: dict | None = None,
+    *,
+    with_mutual_proximity: bool = False,
 ) -> tuple[Evaluation, list[Model]]:
     """The evaluation of the index's stored descriptors, and the models evaluated, in order.
 
     Every kind is ranked over the same models: those with a label and a descriptor of every
-    kind; the others are named on standard error.
+    kind; the others are named on standard error. With `with_mutual_proximity`, each kind is
+    followed by ``KIND+mp``: its distances through `retrieval.hubness.mutual_proximity`.
     """
     held = list(dict.fromkeys(item.kind for item in index.parameter_sets() if item.n_descriptors))
     if kinds is None:
@@ -646,10 +659,11 @@ def _evaluation(
             "evaluation needs at least two (an index of a folder has no labels: give them with "
             "--labels CSV)"
         )
-    distances = {
-        kind: ng.descriptor_distances([described[kind][model.id] for model in kept])
-        for kind in kinds
-    }
+    distances = {}
+    for kind in kinds:
+        distances[kind] = ng.descriptor_distances([described[kind][model.id] for model in kept])
+        if with_mutual_proximity:
+            distances[f"{kind}+mp"] = mutual_proximity(distances[kind])
     evaluation = evaluate(distances, [label_of[model.id] for model in kept])
     for note in notes:
         print(f"{PROG}: note: {note}", file=sys.stderr, flush=True)
@@ -717,7 +731,9 @@ def _write_results(
 def _run_evaluate(args) -> int:
     with Index(args.index) as index:
         labels = None if args.labels is None else _labels_from_csv(args.labels, index.models())
-        evaluation, models = _evaluation(index, _unique(args.kinds), labels)
+        evaluation, models = _evaluation(
+            index, _unique(args.kinds), labels, with_mutual_proximity=args.mutual_proximity
+        )
     print(evaluation.format_table(), end="")
     options = {
         "json_path": args.json,

@@ -1,0 +1,160 @@
+"""Mutual proximity (retrieval.mutual_proximity): the formula, its properties, hubs, the CLI."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import nodalgraph as ng
+import retrieval
+from retrieval import RetrievalError, mutual_proximity
+from retrieval.cli import main
+from retrieval.hubness import mutual_proximity_distances, spread
+
+
+def minus_log_survival(d: float, values: list[float]) -> float:
+    """-log P(X > d) for X ~ N(mean, std^2) of the values (population std), by erfc."""
+    mean = sum(values) / len(values)
+    std = math.sqrt(sum((v - mean) ** 2 for v in values) / len(values))
+    return -math.log(0.5 * math.erfc((d - mean) / (std * math.sqrt(2))))
+
+
+def test_four_points_worked_by_hand():
+    # Points 0, 1, 3 and 7 on a line: model i's spread is over its 3 distances to the others.
+    x = [0.0, 1.0, 3.0, 7.0]
+    d = np.abs(np.subtract.outer(x, x))
+    result = mutual_proximity(d)
+    for i in range(4):
+        assert result[i, i] == 0.0
+        for j in range(4):
+            if i != j:
+                row_i = [d[i, k] for k in range(4) if k != i]
+                row_j = [d[j, k] for k in range(4) if k != j]
+                expected = minus_log_survival(d[i, j], row_i) + minus_log_survival(d[i, j], row_j)
+                assert result[i, j] == pytest.approx(expected, rel=1e-13)
+    means, stds = spread(d)
+    np.testing.assert_allclose(means, [11 / 3, 3.0, 3.0, 17 / 3], rtol=1e-15)
+    assert stds[3] == pytest.approx(np.std([7.0, 6.0, 4.0]), rel=1e-15)
+
+
+def random_distances(seed: int, n: int = 120, dim: int = 60) -> np.ndarray:
+    points = np.random.default_rng(seed).standard_normal((n, dim))
+    return np.sqrt(((points[:, None, :] - points[None, :, :]) ** 2).sum(axis=-1))
+
+
+def test_symmetric_to_the_bit_zero_diagonal_non_negative_finite():
+    d = random_distances(0)
+    result = mutual_proximity(d)
+    assert np.array_equal(result, result.T)
+    assert (np.diag(result) == 0).all()
+    assert np.isfinite(result).all() and (result >= 0).all()
+
+
+def test_unchanged_by_a_common_scale_and_by_renumbering():
+    d = random_distances(1)
+    result = mutual_proximity(d)
+    # z-scores do not see a common factor: equal to rounding (a few ulps of the z-scores).
+    np.testing.assert_allclose(mutual_proximity(3.7 * d), result, rtol=1e-12, atol=1e-12)
+    # Renumbered, each model's mean and spread sum its distances in another order: to rounding.
+    order = np.random.default_rng(2).permutation(len(d))
+    np.testing.assert_allclose(
+        mutual_proximity(d[np.ix_(order, order)]), result[np.ix_(order, order)], rtol=1e-12
+    )
+
+
+def test_ranks_as_one_minus_the_joint_survival_and_keeps_far_pairs_apart():
+    # -log(SF_x SF_y) is increasing in 1 - SF_x SF_y (Schnitzer et al.'s distance), so wherever
+    # the latter does not round to 1 each row ranks alike; where it does (far pairs), the log
+    # form still orders them.
+    d = random_distances(3)
+    means, stds = spread(d)
+    from scipy.stats import norm
+
+    joint = norm.sf(d, means[:, None], stds[:, None]) * norm.sf(d, means[None, :], stds[None, :])
+    result = mutual_proximity(d)
+    for i in range(len(d)):
+        keep = (np.arange(len(d)) != i) & (joint[i] > 1e-12)
+        assert np.array_equal(
+            np.argsort(result[i, keep], kind="stable"), np.argsort(-joint[i, keep], kind="stable")
+        )
+    far = np.zeros((5, 5))
+    far[0, 1:] = far[1:, 0] = [1.0, 2.0, 3.0, 1000.0]
+    far[1:, 1:] = 1.0 - np.eye(4)
+    row = mutual_proximity(far)[0]
+    assert row[1] < row[2] < row[3] < row[4] and np.isfinite(row[4])
+
+
+def k_occurrence(d: np.ndarray, k: int) -> np.ndarray:
+    """How often each model is among the k nearest of the others (Radovanovic et al. 2010)."""
+    masked = d + np.diag(np.full(len(d), np.inf))
+    nearest = np.argsort(masked, axis=1, kind="stable")[:, :k]
+    return np.bincount(nearest.ravel(), minlength=len(d))
+
+
+def skewness(x: np.ndarray) -> float:
+    x = x.astype(float)
+    return float(((x - x.mean()) ** 3).mean() / x.std() ** 3)
+
+
+def test_reduces_hubs_of_high_dimensional_data():
+    # Gaussian points in 60 dimensions: the models near the centre are hubs, among the 5 nearest
+    # of many others (a right-skewed k-occurrence). Schnitzer et al. (2012, Section 5) show
+    # mutual proximity flattens it; here the skewness falls by half or more, and the largest
+    # hub appears in fewer lists.
+    for seed in (4, 5, 6):
+        d = random_distances(seed, n=300)
+        before, after = k_occurrence(d, 5), k_occurrence(mutual_proximity(d), 5)
+        assert before.sum() == after.sum() == 5 * 300
+        assert skewness(before) > 1.0
+        assert skewness(after) < 0.5 * skewness(before)
+        assert after.max() < before.max()
+
+
+def test_small_collections():
+    assert mutual_proximity(np.zeros((1, 1))).tolist() == [[0.0]]
+    # Two models: each has one distance, no spread, nothing to rescale by: 0 apart.
+    assert mutual_proximity([[0.0, 2.0], [2.0, 0.0]]).tolist() == [[0.0, 0.0], [0.0, 0.0]]
+    # One side without spread adds nothing; the other side still ranks.
+    d = np.array([[0.0, 1.0, 1.0, 1.0], [1.0, 0.0, 2.0, 3.0], [1.0, 2.0, 0.0, 4.0]])
+    d = np.vstack([d, [1.0, 3.0, 4.0, 0.0]])
+    result = mutual_proximity(d)
+    means, stds = spread(d)
+    assert stds[0] == 0.0
+    expected = mutual_proximity_distances(d[:1], means[:1], stds[:1], means, stds)[0]
+    assert result[0, 1:].tolist() == expected[1:].tolist()
+
+
+@pytest.mark.parametrize(
+    ("distances", "match"),
+    [
+        ([[0.0, 1.0]], "square matrix, got shape"),
+        ([[0.0, -1.0], [-1.0, 0.0]], "finite non-negative"),
+        ([[0.0, np.nan], [np.nan, 0.0]], "finite non-negative"),
+        ([[0.0, 1.0, 2.0], [1.0, 0.0, 1.0], [2.5, 1.0, 0.0]], "symmetric"),
+        ([["a", "b"], ["c", "d"]], "square matrix of numbers"),
+        ("nope", "square matrix"),
+    ],
+)
+def test_bad_matrices_are_refused(distances, match):
+    with pytest.raises(RetrievalError, match=match):
+        mutual_proximity(distances)
+
+
+def test_evaluate_command_adds_the_mutual_proximity_rows(small_collection, tmp_path, capsys):
+    index_path = tmp_path / "index.sqlite"
+    retrieval.build_index(small_collection, index_path, ["shape_dna", "hks"], progress=False)
+    assert main(["evaluate", str(index_path), "--mutual-proximity"]) == 0
+    out = capsys.readouterr().out
+    with retrieval.Index(index_path) as index:
+        models = index.models()
+        labels = [model.label for model in models]
+        distances = {}
+        for kind in ("shape_dna", "hks"):
+            ids, descriptors = index.descriptors(kind)
+            assert ids.tolist() == [model.id for model in models]
+            distances[kind] = ng.descriptor_distances(descriptors)
+            distances[f"{kind}+mp"] = mutual_proximity(distances[kind])
+    assert out == retrieval.evaluate(distances, labels).format_table()
+    assert "shape_dna+mp" in out and "hks+mp" in out
