@@ -13,7 +13,7 @@ Three parts, one command each (BLAS on one thread, as in the other benchmarks)::
 
     # retrieval quality of every kind and of fusions, overall, per class and on each half of
     # every class (the first and the last half of its models by id)
-    python benchmarks/bench_descriptors.py evaluate D.jsonl [--per-class]
+    python benchmarks/bench_descriptors.py evaluate D.jsonl [--per-class] [--mutual-proximity]
 
 Figures and the commands that made them: `benchmarks/README.md`, "Descriptors".
 """
@@ -175,6 +175,14 @@ def evaluate_command(args) -> None:
     table["fusion shape_dna+hks+wks"] = spectral
     table["fusion (default) 3 nodal_graph+shape_dna+hks+wks"] = 3 * scaled["nodal_graph"] + spectral
     table["fusion nodal_graph+shape_dna+hks+wks"] = scaled["nodal_graph"] + spectral
+    if args.mutual_proximity:
+        # Each matrix and its mutual proximity; on a half, computed on that half's own matrix
+        # (the spread of each model is over the collection it is ranked in).
+        table = {
+            name: matrix
+            for plain, matrix in table.items()
+            for name, matrix in ((plain, matrix), (f"{plain} +mp", ("mp", matrix)))
+        }
     # Halves: the first and the last half of each class's models, by id.
     order = {}
     halves = np.zeros(len(records), dtype=bool)
@@ -182,29 +190,39 @@ def evaluate_command(args) -> None:
         order[label] = order.get(label, 0) + 1
         halves[position] = order[label] > np.sum(labels == label) / 2
     print(f"{len(records)} models, {len(set(labels))} classes, {len(failed)} failed")
-    print("| descriptor | NN | FT | ST | E | DCG | mAP | FT first half | FT second half |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print(
+        "| descriptor | NN | FT | ST | E | DCG | mAP | FT first half | FT second half "
+        "| DCG first half | DCG second half |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+
+    def ranked(matrix, index=None):
+        mp = isinstance(matrix, tuple)
+        matrix = matrix[1] if mp else matrix
+        if index is not None:
+            matrix = matrix[np.ix_(index, index)]
+        return retrieval.mutual_proximity(matrix) if mp else matrix
+
     for name, matrix in table.items():
-        overall = retrieval.retrieval_measures(matrix, labels).overall
+        overall = retrieval.retrieval_measures(ranked(matrix), labels).overall
         parts = []
         for half in (~halves, halves):
             index = np.flatnonzero(half)
-            parts.append(
-                retrieval.retrieval_measures(
-                    matrix[np.ix_(index, index)], labels[index]
-                ).overall.first_tier
-            )
+            parts.append(retrieval.retrieval_measures(ranked(matrix, index), labels[index]).overall)
         print(
             f"| {name} | {overall.nearest_neighbor:.3f} | {overall.first_tier:.3f} | "
             f"{overall.second_tier:.3f} | {overall.e_measure:.3f} | {overall.dcg:.3f} | "
-            f"{overall.mean_average_precision:.3f} | {parts[0]:.3f} | {parts[1]:.3f} |"
+            f"{overall.mean_average_precision:.3f} | {parts[0].first_tier:.3f} | "
+            f"{parts[1].first_tier:.3f} | {parts[0].dcg:.3f} | {parts[1].dcg:.3f} |"
         )
     if args.per_class:
         names = list(table)
         print("\nFirst tier per class:\n")
         print("| class | " + " | ".join(names) + " |")
         print("|---|" + "---:|" * len(names))
-        results = {name: retrieval.retrieval_measures(table[name], labels) for name in names}
+        results = {
+            name: retrieval.retrieval_measures(ranked(table[name]), labels) for name in names
+        }
         for label in sorted(set(labels)):
             cells = " | ".join(f"{results[name].per_class[label].first_tier:.2f}" for name in names)
             print(f"| {label} | {cells} |")
@@ -236,6 +254,9 @@ def main() -> None:
     evaluate = commands.add_parser("evaluate", help="retrieval quality of a collection run")
     evaluate.add_argument("jsonl")
     evaluate.add_argument("--per-class", action="store_true")
+    evaluate.add_argument(
+        "--mutual-proximity", action="store_true", help="also each kind and fusion +mp"
+    )
     args = parser.parse_args()
     if args.command == "time":
         time_command(args)
