@@ -309,6 +309,12 @@ def _query_parser(commands) -> None:
         help="search an HNSW graph of the index (faiss; built beside the index on first use) "
         "and re-rank its candidates exactly",
     )
+    parser.add_argument(
+        "--mutual-proximity",
+        action="store_true",
+        help="rank by mutual proximity: each distance rescaled by the query's and the model's "
+        "spread of distances over the collection (retrieval.mutual_proximity)",
+    )
     parser.set_defaults(run=_run_query)
 
 
@@ -532,6 +538,7 @@ def _run_query(args) -> int:
             kind=kind,
             k=args.k,
             approximate=args.approximate,
+            mutual_proximity=args.mutual_proximity,
         )
     if args.json == "-":
         print(json.dumps(result.to_dict(), indent=2, allow_nan=False))

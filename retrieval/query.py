@@ -37,6 +37,7 @@ import nodalgraph as ng
 from nodalgraph.descriptors import REFERENCE_MEDIANS
 
 from .errors import RetrievalError
+from .hubness import mutual_proximity_distances
 from .index import Index
 from .output import output_path, written_atomically
 from .parameters import plain_value
@@ -71,6 +72,12 @@ ANN_EF_SEARCH = 128
 ANN_EF_CONSTRUCTION = 80
 
 #: The version of the approximate index files' layout and embedding: part of their key.
+#: The models whose distances give each model's spread for ``mutual_proximity=True``: all of
+#: them up to ``MP_REFERENCES + 1`` models (then the result equals `retrieval.mutual_proximity`
+#: of the whole matrix), beyond that this many, evenly spaced in model-id order (a mean and a
+#: standard deviation over 2,000 distances are within about 2 % of their own spread).
+MP_REFERENCES = 2000
+
 _ANN_FORMAT = 3
 
 _KINDS = tuple(kind for kind in ng.DESCRIPTOR_KINDS if kind != "fusion")
@@ -106,7 +113,7 @@ class Hit:
     label : str or None
         Its class, None when unlabelled.
     distance : float
-        The exact distance to the query.
+        The exact distance to the query (its mutual proximity, when the search ranks by it).
     """
 
     rank: int
@@ -133,6 +140,8 @@ class QueryResult:
         Whether the candidates came from the approximate index (the distances are exact
         either way).
     hits : tuple of Hit
+    mutual_proximity : bool
+        Whether the distances are the kind's mutual proximity (`Searcher`).
     """
 
     target: str
@@ -140,6 +149,7 @@ class QueryResult:
     k: int
     approximate: bool
     hits: tuple
+    mutual_proximity: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.kind, Mapping):
@@ -158,8 +168,10 @@ class QueryResult:
 
     def _kind_text(self) -> str:
         if isinstance(self.kind, str):
-            return self.kind
-        return "fusion " + " + ".join(f"{weight:g} {kind}" for kind, weight in self.kind.items())
+            text = self.kind
+        else:
+            text = "fusion " + " + ".join(f"{w:g} {kind}" for kind, w in self.kind.items())
+        return text + (", mutual proximity" if self.mutual_proximity else "")
 
     def format_table(self) -> str:
         """A terminal table: a heading line, then rank, distance, model id, label and path
@@ -203,6 +215,7 @@ class QueryResult:
             "kind": self.kind if isinstance(self.kind, str) else dict(self.kind),
             "k": self.k,
             "approximate": self.approximate,
+            "mutual_proximity": self.mutual_proximity,
             "hits": [
                 {
                     "rank": hit.rank,
@@ -447,6 +460,15 @@ class Searcher:
         default was chosen from recall@10 against the exact search on the SHREC'07 dev index
         and a 100,000-descriptor synthetic one (`benchmarks/bench_query.py`,
         `benchmarks/README.md`, "Queries"), as were the embeddings above.
+    mutual_proximity : bool
+        Rank by the kind's mutual proximity (`retrieval.mutual_proximity`, Schnitzer et al.
+        2012) instead of its distance: ``-log SF_q(d) - log SF_y(d)``, each side's normal fitted
+        to that model's distances to the collection (to `MP_REFERENCES` models of it, evenly
+        spaced by id, in a larger one; a model's own distance left out). Each model's spread is
+        computed when the searcher is made; a query's from its own distances. A query by model
+        id ranks as that model's row of `retrieval.mutual_proximity` of the collection's
+        matrix. With ``approximate=True`` the candidates are the nearest by the plain distance,
+        re-ranked by mutual proximity.
 
     Attributes
     ----------
@@ -457,6 +479,7 @@ class Searcher:
         The models searched (those with the kind's descriptors), read-only, ascending.
     approximate : bool
     candidates : int
+    mutual_proximity : bool
 
     Raises
     ------
@@ -478,8 +501,10 @@ class Searcher:
         parameters: Mapping | None = None,
         approximate: bool = False,
         candidates: int | None = None,
+        mutual_proximity: bool = False,
     ):
         approximate, candidates = _check_ann_options(approximate, candidates)
+        mutual_proximity = _check_flag(mutual_proximity, "mutual_proximity")
         owns = not isinstance(index, Index)
         if owns:
             if not isinstance(index, str | os.PathLike):
@@ -493,6 +518,7 @@ class Searcher:
             models = {model.id: (model.path, model.label) for model in index.models()}
             folder = Path(str(index.path) + ".ann")
             self._setup(kind, ids, members, fusion, models, approximate, candidates, folder)
+            self._mutual = _Spreads(self) if mutual_proximity else None
         except BaseException:
             if owns:
                 index.close()
@@ -509,6 +535,7 @@ class Searcher:
         labels=None,
         approximate: bool = False,
         candidates: int | None = None,
+        mutual_proximity: bool = False,
     ) -> Searcher:
         """A searcher over descriptors held in memory rather than in an index.
 
@@ -521,7 +548,7 @@ class Searcher:
             Distinct ids, one per descriptor (default 0, 1, ...).
         paths, labels : sequence of str or None, optional
             Shown in the hits.
-        approximate, candidates
+        approximate, candidates, mutual_proximity
             As for `Searcher`; the approximate index is kept in memory.
 
         Raises
@@ -531,6 +558,7 @@ class Searcher:
             ids that are not distinct integers, sequences of another length.
         """
         approximate, candidates = _check_ann_options(approximate, candidates)
+        mutual_proximity = _check_flag(mutual_proximity, "mutual_proximity")
         if isinstance(descriptors, ng.Descriptor) or not isinstance(descriptors, Iterable):
             raise RetrievalError("descriptors: expected a sequence of nodalgraph.Descriptor")
         first, n, stacked = _stacked(descriptors)
@@ -550,6 +578,7 @@ class Searcher:
         searcher._setup(
             first.kind, ids[order], members, fusion, models, approximate, candidates, None
         )
+        searcher._mutual = _Spreads(searcher) if mutual_proximity else None
         searcher._index, searcher._owns = None, False
         return searcher
 
@@ -587,10 +616,16 @@ class Searcher:
 
     def __repr__(self) -> str:
         search = "approximate" if self.approximate else "exact"
+        if self.mutual_proximity:
+            search += ", mutual proximity"
         return (
             f"Searcher({dict(self.kind) if isinstance(self.kind, Mapping) else self.kind!r}, "
             f"{len(self)} models, {search})"
         )
+
+    @property
+    def mutual_proximity(self) -> bool:
+        return self._mutual is not None
 
     # ------------------------------------------------------------------------------------------
 
@@ -654,6 +689,8 @@ class Searcher:
                 "smaller weights (only their ratios change the ranking)"
             )
         ids = self.model_ids if rows is None else self.model_ids[rows]
+        if self._mutual is not None:
+            distances = self._mutual.rescaled(features, distances, rows, query_id)
         if excluded is not None:
             keep = ids != excluded
             ids, distances = ids[keep], distances[keep]
@@ -664,7 +701,9 @@ class Searcher:
             path, label = self._models.get(model_id, (None, None))
             hits.append(Hit(rank, model_id, path, label, float(distances[position])))
         kind = dict(self.kind) if isinstance(self.kind, Mapping) else self.kind
-        return QueryResult(text, kind, k, self._ann is not None, tuple(hits))
+        return QueryResult(
+            text, kind, k, self._ann is not None, tuple(hits), self._mutual is not None
+        )
 
     def _distances(self, features, rows=None) -> np.ndarray:
         """The exact distances of the query to every model (or to the models `rows`), summed
@@ -797,6 +836,62 @@ class Searcher:
         )
 
 
+def _check_flag(value, name: str) -> bool:
+    if not isinstance(value, bool | np.bool_):
+        raise RetrievalError(f"{name}: expected True or False, got {value!r}")
+    return bool(value)
+
+
+class _Spreads:
+    """Each model's spread of distances to the reference models, for mutual proximity."""
+
+    def __init__(self, searcher: Searcher):
+        n = len(searcher.model_ids)
+        self._searcher = searcher
+        if n <= MP_REFERENCES + 1:
+            self.references = np.arange(n)
+        else:
+            self.references = np.unique(np.linspace(0, n - 1, MP_REFERENCES).round().astype(int))
+        means, stds = np.zeros(n), np.zeros(n)
+        for row in range(n):
+            features = [member.features[row : row + 1] for member in searcher._members]
+            means[row], stds[row] = self._spread(features, None, row)
+        self.means, self.stds = means, stds
+
+    def _spread(self, features, distances, own_row) -> tuple[float, float]:
+        """Mean and population standard deviation of one query's distances to the references,
+        its own row left out; `distances` are to every model when given."""
+        references = self.references
+        if distances is not None and len(references) == len(self._searcher.model_ids):
+            values = distances
+        else:
+            with np.errstate(over="ignore"):
+                values = self._searcher._distances(features, references)
+        if own_row is not None:
+            values = values[references != own_row]
+        if values.size == 0:
+            return 0.0, 0.0
+        return float(values.mean()), float(values.std())
+
+    def rescaled(self, features, distances, rows, query_id) -> np.ndarray:
+        """The query's mutual-proximity distances to the models `rows` (all when None)."""
+        own = None
+        if query_id is not None:
+            own = int(np.searchsorted(self._searcher.model_ids, query_id))
+        mean, std = self._spread(features, distances if rows is None else None, own)
+        chosen = np.arange(len(self.means)) if rows is None else np.asarray(rows)
+        rescaled = mutual_proximity_distances(
+            distances[None, :],
+            np.array([mean]),
+            np.array([std]),
+            self.means[chosen],
+            self.stds[chosen],
+        )[0]
+        # A model's distance to itself stays 0, as on the diagonal of `mutual_proximity`.
+        rescaled[chosen == own] = 0.0
+        return rescaled
+
+
 def _nearest(distances: np.ndarray, ids: np.ndarray, k: int) -> np.ndarray:
     """Positions of the `k` smallest distances, ascending, ties by id: a partition first, so
     that a large collection is not sorted whole; every distance equal to the k-th is kept
@@ -849,6 +944,7 @@ def query(
     parameters: Mapping | None = None,
     approximate: bool = False,
     include_query: bool = False,
+    mutual_proximity: bool = False,
 ) -> QueryResult:
     """The `k` models of `index` nearest to `target`: a `Searcher` and one `Searcher.search`.
 
@@ -856,7 +952,7 @@ def query(
     ----------
     index : Index, str or os.PathLike
     target : int, str, os.PathLike, nodalgraph.Mesh or nodalgraph.Descriptor
-    kind, parameters, approximate
+    kind, parameters, approximate, mutual_proximity
         As for `Searcher`.
     k, include_query
         As for `Searcher.search`.
@@ -870,7 +966,13 @@ def query(
     RetrievalError
         As `Searcher` and `Searcher.search`.
     """
-    with Searcher(index, kind, parameters=parameters, approximate=approximate) as searcher:
+    with Searcher(
+        index,
+        kind,
+        parameters=parameters,
+        approximate=approximate,
+        mutual_proximity=mutual_proximity,
+    ) as searcher:
         return searcher.search(target, k, include_query=include_query)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -158,3 +159,107 @@ def test_evaluate_command_adds_the_mutual_proximity_rows(small_collection, tmp_p
             distances[f"{kind}+mp"] = mutual_proximity(distances[kind])
     assert out == retrieval.evaluate(distances, labels).format_table()
     assert "shape_dna+mp" in out and "hks+mp" in out
+
+
+# ---------------------------------------------------------------------------------------------
+# Queries ranked by mutual proximity (retrieval.Searcher).
+
+
+@pytest.fixture(scope="module")
+def small_index(small_collection, tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("hubness") / "index.sqlite"
+    retrieval.build_index(small_collection, path, ["shape_dna", "hks"], progress=False)
+    return path
+
+
+def stored(index_path, kind):
+    with retrieval.Index(index_path) as index:
+        ids, descriptors = index.descriptors(kind)
+    return ids, descriptors, ng.descriptor_distances(descriptors)
+
+
+@pytest.mark.parametrize("kind", ["hks", {"shape_dna": 1.0, "hks": 2.0}])
+def test_a_query_by_id_ranks_as_its_row_of_the_collection_matrix(small_index, kind):
+    if isinstance(kind, str):
+        ids, _, d = stored(small_index, kind)
+    else:
+        ids, _, d_dna = stored(small_index, "shape_dna")
+        _, _, d_hks = stored(small_index, "hks")
+        medians = ng.descriptors.REFERENCE_MEDIANS
+        d = 1.0 * d_dna / medians["shape_dna"] + 2.0 * d_hks / medians["hks"]
+    expected = mutual_proximity(d)
+    with retrieval.Searcher(small_index, kind, mutual_proximity=True) as searcher:
+        assert searcher.mutual_proximity
+        for row, model_id in enumerate(ids.tolist()):
+            result = searcher.search(model_id, k=len(ids))
+            others = [j for j in range(len(ids)) if j != row]
+            order = sorted(others, key=lambda j: (expected[row, j], ids[j]))
+            assert result.model_ids.tolist() == ids[order].tolist()
+            np.testing.assert_allclose(result.distances, expected[row, order], rtol=1e-12)
+            assert result.mutual_proximity and result.to_dict()["mutual_proximity"] is True
+            assert "mutual proximity" in result.format_table().splitlines()[0]
+            kept = searcher.search(model_id, k=len(ids), include_query=True)
+            assert kept.hits[0].model_id == model_id and kept.hits[0].distance == 0.0
+
+
+def test_an_outside_query_uses_its_own_spread(small_index):
+    ids, descriptors, d = stored(small_index, "hks")
+    means, stds = spread(d)
+    row = d[2]  # the descriptor of model 2 asked as an outside query: its 0 to itself counts
+    expected = mutual_proximity_distances(
+        row[None, :], np.array([row.mean()]), np.array([row.std()]), means, stds
+    )[0]
+    result = retrieval.query(small_index, descriptors[2], kind="hks", k=6, mutual_proximity=True)
+    order = sorted(range(6), key=lambda j: (expected[j], ids[j]))
+    assert result.model_ids.tolist() == ids[order].tolist()
+    np.testing.assert_allclose(result.distances, expected[order], rtol=1e-12)
+
+
+def test_a_large_collection_takes_its_spreads_from_evenly_spaced_references(
+    small_index, monkeypatch
+):
+    import importlib
+
+    module = importlib.import_module("retrieval.query")
+    monkeypatch.setattr(module, "MP_REFERENCES", 3)
+    ids, descriptors, d = stored(small_index, "hks")
+    searcher = retrieval.Searcher.from_descriptors(descriptors, ids.tolist(), mutual_proximity=True)
+    references = [0, 2, 5]  # linspace(0, 5, 3) rounded
+    means = [np.mean([d[i, r] for r in references if r != i]) for i in range(6)]
+    stds = [np.std([d[i, r] for r in references if r != i]) for i in range(6)]
+    result = searcher.search(int(ids[1]), k=5)
+    expected = mutual_proximity_distances(
+        d[1][None, :], np.array([means[1]]), np.array([stds[1]]), np.array(means), np.array(stds)
+    )[0]
+    order = sorted([0, 2, 3, 4, 5], key=lambda j: (expected[j], ids[j]))
+    assert result.model_ids.tolist() == ids[order].tolist()
+    np.testing.assert_allclose(result.distances, expected[order], rtol=1e-12)
+
+
+def test_approximate_candidates_covering_the_collection_rank_as_the_exact_search(small_index):
+    pytest.importorskip("faiss")
+    ids, descriptors, _ = stored(small_index, "hks")
+    exact = retrieval.Searcher.from_descriptors(descriptors, ids.tolist(), mutual_proximity=True)
+    approximate = retrieval.Searcher.from_descriptors(
+        descriptors, ids.tolist(), mutual_proximity=True, approximate=True, candidates=6
+    )
+    for model_id in ids.tolist():
+        a, b = exact.search(model_id, k=5), approximate.search(model_id, k=5)
+        assert a.model_ids.tolist() == b.model_ids.tolist()
+        np.testing.assert_allclose(a.distances, b.distances, rtol=1e-12)
+
+
+def test_mutual_proximity_must_be_a_flag(small_index):
+    with pytest.raises(RetrievalError, match="mutual_proximity: expected True or False"):
+        retrieval.Searcher(small_index, "hks", mutual_proximity="yes")
+    _, descriptors, _ = stored(small_index, "hks")
+    with pytest.raises(RetrievalError, match="mutual_proximity: expected True or False"):
+        retrieval.Searcher.from_descriptors(descriptors, mutual_proximity=1)
+
+
+def test_query_command_ranks_by_mutual_proximity(small_index, capsys):
+    ids, _, _ = stored(small_index, "hks")
+    argv = ["query", str(small_index), "--id", str(ids[0]), "--kind", "hks", "-k", "3"]
+    assert main([*argv, "--mutual-proximity"]) == 0
+    expected = retrieval.query(small_index, int(ids[0]), kind="hks", k=3, mutual_proximity=True)
+    assert capsys.readouterr().out == expected.format_table()
