@@ -560,13 +560,16 @@ _PROBE = ng.icosphere(0)
 # Describing one file (in the parent with jobs=1, in a worker process otherwise)
 
 
-def _describe_requests(mesh, requests) -> dict:
-    """Every asked descriptor of `mesh`: {set_id: Descriptor or exception}.
+def _describe_requests(mesh, requests, wanted=None) -> dict:
+    """Every asked descriptor of `mesh` (or of the set ids `wanted`): {set_id: Descriptor or
+    exception}.
 
     Kinds asked with their default parameters and the same mesh stage share one spectrum:
     they are taken from the members of one ``fusion`` (an asked fusion that has them all as
     members, or one made of them). Every other request, and each of those kinds when that
-    fusion fails (a mesh too small for one member), is one `nodalgraph.describe` call.
+    fusion fails (a mesh too small for one member), is one `nodalgraph.describe` call. The
+    groups are those of all `requests` whichever are `wanted`, so that a wanted kind comes from
+    the very spectrum it comes from when all are described.
     """
     results = {}
     groups: dict[str, list] = {}
@@ -580,7 +583,9 @@ def _describe_requests(mesh, requests) -> dict:
             if kind != "fusion" and set(parameters) == set(MESH_DEFAULTS)
         }
         carrier = _carrier(group, plain)
-        if carrier is not None:
+        if carrier is not None and (
+            wanted is None or carrier[0] in wanted or not wanted.isdisjoint(plain)
+        ):
             set_id, kind, parameters = carrier
             made = _describe_one(mesh, kind, parameters)
             if set_id is not None:
@@ -589,7 +594,7 @@ def _describe_requests(mesh, requests) -> dict:
                 members = {member.kind: member for member in made.members}
                 results.update({plain_id: members[name] for plain_id, name in plain.items()})
         for set_id, kind, parameters in group:
-            if set_id not in results:
+            if set_id not in results and (wanted is None or set_id in wanted):
                 results[set_id] = _describe_one(mesh, kind, parameters)
     return results
 
@@ -1750,37 +1755,44 @@ class Index:
         model_ids.flags.writeable = False
         return model_ids, descriptors
 
-    def describe(self, mesh) -> dict:
+    def describe(self, mesh, kinds=None) -> dict:
         """The descriptors of a mesh outside the index, made exactly as `build_index` made the
-        index's: every parameter set the last run asked for, kinds grouped the same way (so a
+        index's: the parameter sets the last run asked for, kinds grouped the same way (so a
         file of the index gets its stored numbers back, to the bit).
 
         Parameters
         ----------
         mesh : nodalgraph.Mesh, str or os.PathLike
             A mesh, or a mesh file (`nodalgraph.load_mesh`).
+        kinds : str or iterable of str, optional
+            Only these kinds of the last run (default: all of them); the others are not
+            computed. A kind the last run took from the members of a ``fusion`` (kinds asked
+            with their default parameters share one spectrum) still comes from that whole
+            fusion: its numbers are the stored ones only from the same spectrum.
 
         Returns
         -------
         dict of str to nodalgraph.Descriptor
-            One per kind of the last run.
+            One per kind of the last run (of `kinds`).
 
         Raises
         ------
         RetrievalError
-            If the index holds no parameter set, or the mesh cannot be loaded or described (the
-            message is the stage's).
+            If the index holds no parameter set, `kinds` names a kind the last run did not ask
+            for, or the mesh cannot be loaded or described (the message is the stage's).
         """
         sets = [(set_id, item) for set_id, item in self._sets(None) if item.active]
         if not sets:
             raise RetrievalError(f"{self._where('no parameter set')}: build it first")
+        requests = [(set_id, item.kind, dict(item.requested)) for set_id, item in sets]
+        if kinds is not None:
+            sets = self._of_kinds(sets, kinds)
         if not isinstance(mesh, ng.Mesh):
             try:
                 mesh = ng.load_mesh(_file_name(mesh))
             except ng.NodalGraphError as error:
                 raise RetrievalError(f"mesh: {error}") from None
-        requests = [(set_id, item.kind, dict(item.requested)) for set_id, item in sets]
-        made = _describe_requests(mesh, requests)
+        made = _describe_requests(mesh, requests, {set_id for set_id, _ in sets})
         descriptors = {}
         for set_id, item in sets:
             if isinstance(made[set_id], BaseException):
@@ -1790,6 +1802,24 @@ class Index:
                 )
             descriptors[item.kind] = made[set_id]
         return descriptors
+
+    def _of_kinds(self, sets: list, kinds) -> list:
+        """The active `sets` of `kinds`, which must all be kinds of the last run."""
+        if isinstance(kinds, str):
+            kinds = (kinds,)
+        if not isinstance(kinds, Iterable) or not all(isinstance(k, str) for k in kinds):
+            raise RetrievalError(f"kinds: expected kind names, got {kinds!r}")
+        kinds = set(kinds)
+        if not kinds:
+            raise RetrievalError("kinds: give at least one kind, or None for all")
+        asked = list(dict.fromkeys(item.kind for _, item in sets))
+        absent = sorted(kinds - set(asked))
+        if absent:
+            raise RetrievalError(
+                f"kinds: {self._where(f'its last run did not ask for {absent[0]!r}')} (it asked "
+                f"for {', '.join(asked)}); build it with that kind to describe meshes with it"
+            )
+        return [(set_id, item) for set_id, item in sets if item.kind in kinds]
 
     def matrix(self, kind: str, name: str, parameters: Mapping | None = None):
         """One array of every stored descriptor of a kind, stacked: the fast path for queries.

@@ -643,9 +643,10 @@ class Searcher:
         ----------
         target : int, str, os.PathLike, nodalgraph.Mesh, nodalgraph.Descriptor or Mapping
             A model id of the index (its stored descriptor); a mesh file or a mesh (described
-            with `Index.describe`, i.e. exactly with the index's parameters); a descriptor of the
-            searcher's kind and parameters (or a ``fusion`` holding the kinds needed as
-            members); or the mapping ``{kind: Descriptor}`` that `Index.describe` returns.
+            with `Index.describe`, i.e. exactly with the index's parameters, in the kinds this
+            searcher reads only); a descriptor of the searcher's kind and parameters (or a
+            ``fusion`` holding the kinds needed as members); or the mapping ``{kind:
+            Descriptor}`` that `Index.describe` returns.
         k : int
             At least 1; a `k` beyond the collection returns every model.
         include_query : bool
@@ -772,12 +773,27 @@ class Searcher:
                 "descriptors, or closed); give the mesh's descriptor, or make a searcher of "
                 "the index"
             )
+        kinds = self._described_kinds()
         try:
-            described = self._index.describe(mesh)
+            described = self._index.describe(mesh, kinds) if kinds else {}
         except RetrievalError as error:
             message = str(error).removeprefix("mesh: ")
             raise RetrievalError(f"target: {message}") from None
         return self._descriptor_features(described, made_by_index=True)
+
+    def _described_kinds(self) -> set:
+        """The kinds of the index's last run a query mesh is described with: the searcher's
+        own (a stored fusion, or each member kind), and the last run's fusion for a member kind
+        it did not ask for on its own (`_descriptor_features` looks among a fusion's members)."""
+        active = {item.kind for item in self._index.parameter_sets() if item.active}
+        if self._fusion_parameters is not None:
+            needed = {"fusion"}
+        else:
+            needed = {member.kind for member in self._members}
+        kinds = needed & active
+        if needed - active and "fusion" in active:
+            kinds.add("fusion")
+        return kinds
 
     def _descriptor_features(self, given: dict, *, made_by_index: bool = False) -> list:
         """The query's features per member from descriptors by kind, checked against the

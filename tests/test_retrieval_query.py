@@ -125,6 +125,37 @@ def test_a_model_by_id_by_file_by_mesh_and_by_descriptor_give_one_result(index):
         assert by_id.target == f"model {model.id} ({model.path})"
 
 
+def test_a_query_mesh_is_described_with_the_kinds_the_searcher_needs_only(index, monkeypatch):
+    model = index.models()[3]
+    asked = []
+    describe = ng.describe
+
+    def recording(source, kind="nodal_graph", **parameters):
+        asked.append(kind)
+        return describe(source, kind, **parameters)
+
+    monkeypatch.setattr(ng, "describe", recording)
+    weights = {"shape_dna": 1.0, "hks": 0.5}
+    for kind, needed in (("shape_dna", ["shape_dna"]), ("fusion", ["fusion"]), (weights, weights)):
+        searcher = retrieval.Searcher(index, kind)
+        asked.clear()
+        by_file = searcher.search(model.file, k=3)
+        assert sorted(asked) == sorted(needed), kind
+        assert by_file.hits == searcher.search(model.id, k=3, include_query=True).hits
+    # A mesh too small for the other kinds of the index (12 vertices, hks asks for 20
+    # eigenpairs) is a query of shape_dna (10 eigenvalues).
+    assert len(retrieval.Searcher(index, "shape_dna").search(ng.icosphere(0), k=2).hits) == 2
+    # The same numbers as the index's, for a kind alone.
+    described = index.describe(model.file, kinds="hks")
+    ids, stored = index.descriptors("hks")
+    assert list(described) == ["hks"]
+    expected = stored[list(ids).index(model.id)].arrays["histograms"]
+    assert np.array_equal(described["hks"].arrays["histograms"], expected)
+    for kinds, match in (("wks", "did not ask for 'wks'"), ((), "at least one"), ([3], "names")):
+        with pytest.raises(retrieval.RetrievalError, match=match):
+            index.describe(model.file, kinds=kinds)
+
+
 def test_parameters_are_compared_as_json_holds_them(index):
     value = {"times": (0.1, np.float64(1.0)), 3: [np.int64(4), {"deep": (np.bool_(True),)}]}
     assert plain_value(value) == json.loads(json.dumps(plain_value(value)))
@@ -471,7 +502,7 @@ def test_bad_queries_raise_one_retrieval_error(index, tmp_path):
         (searcher, (1,), {"k": 2.0}, "k: expected an integer"),
         (searcher, (1,), {"k": True}, "k: expected an integer"),
         (searcher, (1,), {"include_query": 1}, "include_query: expected True or False"),
-        (searcher, (ng.icosphere(0),), {}, "target: cannot describe it"),
+        (fusion, (ng.icosphere(0),), {}, "target: cannot describe it"),
         (huge, (1,), {}, "make distances overflow float64"),
     ]
     for which, args, keywords, match in cases:
