@@ -1,19 +1,27 @@
-"""Property tests of the three commands, run as a user runs them (subprocesses with a timeout).
+"""Property tests of the three commands.
 
 Arguments are drawn piece by piece, each piece valid or not; the property: a valid argument list
 exits 0 with the promised files and nothing else, an invalid one exits 2 with exactly one line on
 stderr naming an argument and leaves the folder as it was; never a traceback, another status, a
-hang, or a leftover file or folder. The budgets are small (each example is a process of a few
-seconds); HYPOTHESIS_PROFILE=thorough runs more.
+hang, or a leftover file or folder. A valid list runs as a user runs it (a subprocess with a
+timeout: the work dominates its cost); an invalid one calls the command's ``main`` in this
+process, with stderr and the warnings Python would print collected, since its cost would be the
+interpreter's start-up alone (test_cli.py runs invalid arguments of each command as processes).
+The budgets are small; HYPOTHESIS_PROFILE=thorough runs more.
 """
 
 from __future__ import annotations
 
+import contextlib
+import importlib
+import io
 import os
 import re
 import subprocess
 import sys
 import tempfile
+import traceback
+import warnings
 from pathlib import Path
 
 import pytest
@@ -58,6 +66,44 @@ def _run(module: str, argv: list[str], cwd: Path) -> subprocess.CompletedProcess
     )
 
 
+#: The warnings a fresh interpreter does not print (Python's default warning filters).
+SILENT_BY_DEFAULT = (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning)
+
+
+def _run_here(module: str, argv: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    """`module`'s ``main(argv)`` in this process, in `cwd`, as `_run` would report it.
+
+    stderr holds what the command wrote there and the warnings a fresh interpreter would have
+    printed; an exception other than the command's own exits is a traceback and status 1, as
+    ``python -m`` gives.
+    """
+    command = importlib.import_module(module)
+    if hasattr(command, "__path__"):  # a package: python -m runs its __main__
+        command = importlib.import_module(f"{module}.__main__")
+    out, err = io.StringIO(), io.StringIO()
+    with (
+        pytest.MonkeyPatch.context() as patch,
+        warnings.catch_warnings(record=True) as caught,
+        contextlib.redirect_stdout(out),
+        contextlib.redirect_stderr(err),
+    ):
+        patch.chdir(cwd)
+        warnings.simplefilter("default")
+        for category in SILENT_BY_DEFAULT:
+            warnings.simplefilter("ignore", category)
+        try:
+            status = command.main(argv)
+        except SystemExit as exc:
+            status = exc.code if isinstance(exc.code, int) else 1
+        except Exception:  # noqa: BLE001 - what the user would see: a traceback
+            traceback.print_exc(file=err)
+            status = 1
+    shown = "".join(
+        warnings.formatwarning(w.message, w.category, w.filename, w.lineno) for w in caught
+    )
+    return subprocess.CompletedProcess(argv, status, out.getvalue(), shown + err.getvalue())
+
+
 def _tree(folder: Path) -> set[str]:
     return {str(p.relative_to(folder)) for p in folder.rglob("*")}
 
@@ -68,7 +114,7 @@ def _check(module: str, prog: str, argv: list[str], valid: bool, out_files) -> N
     with tempfile.TemporaryDirectory() as scratch:
         cwd = Path(scratch)
         (cwd / "a_file").write_text("kept")
-        done = _run(module, argv, cwd)
+        done = (_run if valid else _run_here)(module, argv, cwd)
         assert "Traceback" not in done.stderr, done.stderr
         if valid:
             assert done.returncode == 0, (argv, done.stderr)
