@@ -21,6 +21,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 import threading
@@ -46,6 +47,7 @@ __all__ = [
     "ANN_CANDIDATES",
     "ANN_EF_CONSTRUCTION",
     "ANN_EF_SEARCH",
+    "ANN_KEPT",
     "ANN_M",
     "Hit",
     "QueryResult",
@@ -70,6 +72,12 @@ ANN_EF_SEARCH = 128
 
 #: Breadth of the HNSW construction (faiss's ``efConstruction``).
 ANN_EF_CONSTRUCTION = 80
+
+#: Graphs the folder ``<index file>.ann/`` keeps: the most recently written (by modification
+#: time); writing another removes the oldest beyond these. A graph is made for each kind,
+#: parameter set and weights a searcher asks for (a session trying weightings writes one per
+#: try), and each is about as large as the index's features.
+ANN_KEPT = 8
 
 #: The version of the approximate index files' layout and embedding: part of their key.
 #: The models whose distances give each model's spread for ``mutual_proximity=True``: all of
@@ -452,8 +460,9 @@ class Searcher:
         the blocks is then the fusion's sum of terms, exactly for its L1 members).
         It is persisted in the folder ``<index file>.ann/`` under a key of everything it is
         made of (kind, parameters, model ids, features and the graph's settings), checked with
-        the file's SHA-256 before it is read, and rebuilt whenever it is stale; a searcher made
-        from descriptors keeps it in memory.
+        the file's SHA-256 before it is read, and rebuilt whenever it is stale; the folder keeps
+        the `ANN_KEPT` graphs written last (one per kind, parameters and weights searched). A
+        searcher made from descriptors keeps it in memory.
     candidates : int, optional
         How many candidates the approximate search re-ranks (default `ANN_CANDIDATES`; at
         least ``k`` are taken; the search is exact when they cover the collection). The
@@ -1040,6 +1049,27 @@ def _replace(path: Path, data: bytes) -> None:
         raise
 
 
+def _prune(folder: Path, written: str) -> None:
+    """Remove the graphs of `folder` (and their sidecars) beyond the `ANN_KEPT` most recently
+    written, `written` (just written) among those kept. Only files named as this module names
+    them are touched; one another process removes first, or cannot remove, is left."""
+    graphs = []
+    for file in folder.glob("*.faiss"):
+        if file.stem == written or not re.fullmatch("[0-9a-f]{24}", file.stem):
+            continue
+        try:
+            graphs.append((file.stat().st_mtime_ns, file.name, file))
+        except OSError:  # removed meanwhile
+            continue
+    graphs.sort(reverse=True)
+    for _, _, file in graphs[ANN_KEPT - 1 :]:
+        try:
+            file.unlink(missing_ok=True)
+            file.with_suffix(".json").unlink(missing_ok=True)
+        except OSError:
+            continue
+
+
 class _AnnIndex:
     """The HNSW graph of a searcher's embedding (see `Searcher`), persisted in `folder` or kept
     in memory (`folder` None)."""
@@ -1171,6 +1201,8 @@ class _AnnIndex:
                 RuntimeWarning,
                 stacklevel=4,
             )
+            return
+        _prune(folder, key["name"])
 
     def candidates(self, features, count: int) -> np.ndarray | None:
         """The rows of the `count` models nearest to the query in the graph, ascending; None

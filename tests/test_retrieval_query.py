@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import os
 import shutil
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -17,6 +18,7 @@ import nodalgraph as ng
 import retrieval
 from nodalgraph.descriptors import REFERENCE_MEDIANS
 from retrieval.parameters import plain_value
+from retrieval.query import ANN_KEPT
 
 #: Small parameters, so that a model takes a fraction of a second; the stored fusion has other
 #: weights than the default, and members of other parameters than the separate kinds.
@@ -388,6 +390,43 @@ def test_the_approximate_index_is_kept_rebuilt_when_stale_and_never_trusted(inde
     ):
         old.search(folder / "torus_000.off")
     old.close()
+
+
+def test_the_folder_beside_an_index_keeps_the_graphs_written_last(indexed, tmp_path):
+    path = tmp_path / "index.sqlite"
+    shutil.copyfile(indexed[0], path)
+    ann = tmp_path / "index.sqlite.ann"
+
+    def graphs() -> dict:
+        """{the hks weight of each graph kept: its sidecar}."""
+        kept = {}
+        for sidecar in ann.glob("*.json"):
+            members = json.loads(sidecar.read_text())["key"]["spec"]["members"]
+            kept[members[1][2]] = sidecar
+        return kept
+
+    def search(weight: float) -> None:
+        retrieval.Searcher(path, {"shape_dna": 1.0, "hks": weight}, approximate=True).close()
+
+    for weight in range(1, ANN_KEPT + 1):
+        search(float(weight))
+    ann.joinpath("notes.txt").write_text("not a graph")
+    ann.joinpath("mine.faiss").write_text("not one of the searchers' names")
+    # Written one second apart, the first oldest (set, not waited for).
+    for weight, sidecar in graphs().items():
+        for file in (sidecar, sidecar.with_suffix(".faiss")):
+            os.utime(file, ns=(10**18 + int(weight) * 10**9,) * 2)
+    assert sorted(graphs()) == list(range(1, ANN_KEPT + 1))
+    search(2.0)  # read back: nothing written, nothing removed
+    assert sorted(graphs()) == list(range(1, ANN_KEPT + 1))
+    search(ANN_KEPT + 1.0)
+    assert sorted(graphs()) == list(range(2, ANN_KEPT + 2))
+    names = {file.name for file in ann.iterdir()}
+    pairs = {sidecar.stem for sidecar in graphs().values()}
+    assert names == {f"{stem}{suffix}" for stem in pairs for suffix in (".json", ".faiss")} | {
+        "notes.txt",
+        "mine.faiss",
+    }
 
 
 def test_a_crafted_graph_beside_the_index_is_rebuilt_not_used(indexed, tmp_path):
