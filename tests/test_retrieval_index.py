@@ -319,7 +319,9 @@ def test_killed_runs_resume_to_the_same_database(tmp_path):
     kills = []
     for round_number in range(24):
         start = committed(path)
-        if start == total:
+        # Six kills: the three special rounds below and three plain ones; later rounds would
+        # only repeat a SIGKILL after a commit, and the last build resumes whatever is left.
+        if start == total or len(kills) == 6:
             break
         # The first round dies while registering the models, the others just after a model's
         # commit, while the next one is being described or written.
