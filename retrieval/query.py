@@ -17,6 +17,7 @@ ascending distance, ties by model id, as a terminal table or JSON.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -261,12 +262,15 @@ class QueryResult:
 @dataclass(frozen=True)
 class _Member:
     """One kind of a searcher: its recorded parameters, its weight in a fusion (None for a
-    single kind) and every model's features (`nodalgraph.distance_features`)."""
+    single kind), every model's features (`nodalgraph.distance_features`), and the kind of the
+    index's descriptors they were read from (``"fusion"`` for a stored fusion's member; None
+    for a searcher over descriptors)."""
 
     kind: str
     parameters: Mapping
     weight: float | None
     features: np.ndarray
+    source: str | None = None
 
 
 def _check_weights(kind: Mapping) -> dict:
@@ -332,7 +336,7 @@ def _index_members(index: Index, kind, parameters) -> tuple:
         for ids, member in read:
             rows = np.searchsorted(ids, common)
             features = member.features if len(rows) == len(ids) else member.features[rows]
-            members.append(_Member(member.kind, member.parameters, member.weight, features))
+            members.append(dataclasses.replace(member, features=features))
         return common, members, None
     if not isinstance(kind, str):
         raise RetrievalError(
@@ -357,6 +361,10 @@ def _index_members(index: Index, kind, parameters) -> tuple:
 
 
 def _stored_member(index: Index, kind: str, parameters, weight) -> tuple[np.ndarray, _Member]:
+    """(model ids, member) of `kind`: the index's own descriptors of the kind, or, when it has
+    none, the members of that kind of its stored fusion."""
+    if not index.parameter_sets(kind):
+        return _fusion_member(index, kind, parameters, weight)
     item = index.parameter_set(kind, parameters)
     ids, matrix = index.matrix(kind, ng.DISTANCE_ARRAYS[kind], parameters)
     if item.parameters is None or not len(ids):
@@ -365,7 +373,33 @@ def _stored_member(index: Index, kind: str, parameters, weight) -> tuple[np.ndar
             "see Index.failures())"
         )
     features = _features(kind, item.parameters, matrix, f"index {str(index.path)!r}")
-    return ids, _Member(kind, MappingProxyType(dict(item.parameters)), weight, features)
+    return ids, _Member(kind, MappingProxyType(dict(item.parameters)), weight, features, kind)
+
+
+def _fusion_member(index: Index, kind: str, parameters, weight) -> tuple[np.ndarray, _Member]:
+    """`kind` read from the members of the index's fusion descriptors (the set `parameters`
+    picks, as `Index.descriptors` does), which hold their members' arrays."""
+    where = f"index {str(index.path)!r}"
+    if not index.parameter_sets("fusion"):
+        index.parameter_set(kind, parameters)  # raises: the index has no descriptors of `kind`
+    ids, descriptors = index.descriptors("fusion", parameters)
+    if not descriptors:
+        raise RetrievalError(
+            f"kind: {where} has no {kind!r} descriptors of its own, and no 'fusion' descriptor "
+            "to read them from (every model failed: see Index.failures())"
+        )
+    held = [member.kind for member in descriptors[0].members]
+    if kind not in held:
+        raise RetrievalError(
+            f"kind: {where} holds {kind!r} neither on its own nor as a member of its fusion (of "
+            f"{', '.join(held)}); build it with {kind!r} among its kinds"
+        )
+    position = held.index(kind)
+    name = ng.DISTANCE_ARRAYS[kind]
+    matrix = np.array([d.members[position].arrays[name].ravel() for d in descriptors])
+    parameters = MappingProxyType(dict(descriptors[0].members[position].parameters))
+    features = _features(kind, parameters, matrix, where)
+    return ids, _Member(kind, parameters, weight, features, "fusion")
 
 
 def _features(kind: str, parameters, matrix, where: str) -> np.ndarray:
@@ -442,10 +476,13 @@ class Searcher:
         ``{kind: weight}``: a fusion made now of kinds the index holds, the distance ``sum_m w_m
         d_m / median_m`` as `nodalgraph.descriptor_distances` computes for a ``fusion``
         descriptor of these kinds and weights (`nodalgraph.descriptors.REFERENCE_MEDIANS`);
-        models lacking one of the kinds are left out.
+        models lacking one of the kinds are left out. A kind the index holds only as a member
+        of its stored fusion is read from the fusion's descriptors, which hold their members'
+        arrays.
     parameters : Mapping, optional
         Picks the parameter set as `Index.descriptors` does (default: the last run's). For a
-        weights mapping: ``{kind: parameters}`` for some of its kinds.
+        weights mapping: ``{kind: parameters}`` for some of its kinds. For a kind read from the
+        stored fusion, they pick the fusion's set.
     approximate : bool
         Search an HNSW graph (faiss, ``pip install nodalgraph[ann]``) for `candidates` models and
         re-rank them with the exact distance. The graph is built over an embedding whose
@@ -579,8 +616,7 @@ class Searcher:
         order = np.argsort(ids, kind="stable")
         if not np.array_equal(order, np.arange(n)):
             members = [
-                _Member(m.kind, m.parameters, m.weight, _read_only(m.features[order]))
-                for m in members
+                dataclasses.replace(m, features=_read_only(m.features[order])) for m in members
             ]
         models = {int(i): (path, label) for i, path, label in zip(ids, paths, labels, strict=True)}
         searcher = cls.__new__(cls)
@@ -798,7 +834,7 @@ class Searcher:
         if self._fusion_parameters is not None:
             needed = {"fusion"}
         else:
-            needed = {member.kind for member in self._members}
+            needed = {member.source for member in self._members}
         kinds = needed & active
         if needed - active and "fusion" in active:
             kinds.add("fusion")

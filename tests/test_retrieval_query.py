@@ -106,6 +106,40 @@ def test_fusion_at_query_time_is_the_weighted_sum_of_its_kinds(index):
     np.testing.assert_allclose(doubled.distances, 2 * result.distances, rtol=RELATIVE)
 
 
+def test_a_kind_held_only_by_the_stored_fusion_is_read_from_its_members(indexed, tmp_path):
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    for name in ("torus_000.off", "ellipsoid_000.off", "capsule_000.off", "capsule_001.off"):
+        shutil.copy(indexed[1].parent / "meshes" / name, folder / name)
+    path = tmp_path / "index.sqlite"
+    shape_dna = {"n_eigenvalues": 10}
+    retrieval.build_index(folder, path, {"shape_dna": shape_dna, "fusion": {"kinds": ["wks"]}})
+    with retrieval.Index(path) as index:
+        ids, fusions = index.descriptors("fusion")
+        wks = [fusion.members[0] for fusion in fusions]
+        own = index.descriptors("shape_dna")[1]
+        weights = {"shape_dna": 1.0, "wks": 3.0}
+        made = fused({"shape_dna": own, "wks": wks}, weights)
+        expected = {
+            "wks": ng.descriptor_distances(wks[:1], wks)[0],
+            "weights": ng.descriptor_distances(made[:1], made)[0],
+        }
+        for kind, distances in expected.items():
+            searcher = retrieval.Searcher(index, weights if kind == "weights" else kind)
+            assert dict(searcher.parameters["wks"]) == dict(wks[0].parameters)
+            by_id = searcher.search(int(ids[0]), k=len(ids), include_query=True)
+            got = dict(zip(by_id.model_ids.tolist(), by_id.distances, strict=True))
+            np.testing.assert_allclose([got[i] for i in ids.tolist()], distances, rtol=RELATIVE)
+            by_file = searcher.search(folder / index.model(int(ids[0])).path, k=len(ids))
+            assert by_file.hits == by_id.hits
+        with pytest.raises(
+            retrieval.RetrievalError,
+            match="holds 'hks' neither on its own nor as a member of its fusion \\(of wks\\); "
+            "build it with 'hks' among its kinds",
+        ):
+            retrieval.Searcher(index, {"shape_dna": 1.0, "hks": 1.0})
+
+
 def test_a_model_by_id_by_file_by_mesh_and_by_descriptor_give_one_result(index):
     models = index.models()
     model = models[2]
@@ -479,8 +513,8 @@ def test_a_missing_faiss_is_a_clear_error(index, monkeypatch):
 def test_bad_searchers_raise_one_retrieval_error(index, tmp_path):
     cases = [
         (("nope",), {}, "unknown descriptor kind 'nope'"),
-        (("wks",), {}, "no 'wks' descriptors"),
-        (({"wks": 1.0},), {}, "no 'wks' descriptors"),
+        (("wks",), {}, "holds 'wks' neither on its own nor as a member of its fusion"),
+        (({"wks": 1.0},), {}, r"fusion \(of shape_dna, hks\); build it with 'wks'"),
         ((5,), {}, "expected a descriptor kind"),
         (({},), {}, "at least one kind"),
         (({"fusion": 1.0},), {}, "kinds among"),
