@@ -83,9 +83,11 @@ ANN_KEPT = 8
 #: The version of the approximate index files' layout and embedding: part of their key.
 #: The models whose distances give each model's spread for ``mutual_proximity=True``: all of
 #: them up to ``MP_REFERENCES + 1`` models (then the result equals `retrieval.mutual_proximity`
-#: of the whole matrix), beyond that this many, evenly spaced in model-id order (a mean and a
-#: standard deviation over 2,000 distances are within about 2 % of their own spread).
-MP_REFERENCES = 2000
+#: of the whole matrix), beyond that this many, evenly spaced in model-id order. A mean and a
+#: standard deviation over 500 distances are within about 5 % and 3 % of the spread (their
+#: standard errors); the spreads cost as many distances as that many queries, once, when the
+#: searcher is made (`benchmarks/README.md`, "Queries").
+MP_REFERENCES = 500
 
 _ANN_FORMAT = 3
 
@@ -903,6 +905,9 @@ def _check_flag(value, name: str) -> bool:
     return bool(value)
 
 
+_SPREAD_BLOCK = 256
+
+
 class _Spreads:
     """Each model's spread of distances to the reference models, for mutual proximity."""
 
@@ -914,10 +919,31 @@ class _Spreads:
         else:
             self.references = np.unique(np.linspace(0, n - 1, MP_REFERENCES).round().astype(int))
         means, stds = np.zeros(n), np.zeros(n)
-        for row in range(n):
-            features = [member.features[row : row + 1] for member in searcher._members]
-            means[row], stds[row] = self._spread(features, None, row)
+        # In blocks of rows: the distances of each block to the references at once, with the
+        # operations of `Searcher._distances`, so that every number is a query's own.
+        for start in range(0, n, _SPREAD_BLOCK):
+            rows = np.arange(start, min(n, start + _SPREAD_BLOCK))
+            block = self._block_distances(rows)
+            for position, row in enumerate(rows):
+                values = block[position][self.references != row]
+                if values.size:
+                    means[row], stds[row] = values.mean(), values.std()
         self.means, self.stds = means, stds
+
+    def _block_distances(self, rows) -> np.ndarray:
+        total = 0
+        for member in self._searcher._members:
+            with np.errstate(over="ignore"):
+                distance = ng.feature_distances(
+                    member.kind,
+                    member.features[rows],
+                    member.features[self.references],
+                    check_finite=False,
+                )
+            if member.weight is None:
+                return distance
+            total = total + member.weight * distance / REFERENCE_MEDIANS[member.kind]
+        return total
 
     def _spread(self, features, distances, own_row) -> tuple[float, float]:
         """Mean and population standard deviation of one query's distances to the references,
