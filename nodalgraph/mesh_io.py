@@ -484,7 +484,8 @@ def _read_obj(text: str, name: str) -> tuple[np.ndarray, np.ndarray]:
     import trimesh
 
     data = text.encode("utf-8")
-    match = _OBJ_NON_ASCII_RECORD.search(data)
+    # isascii is a scan in C; the pattern needs a byte above 0x7f, and costs a regex pass.
+    match = None if data.isascii() else _OBJ_NON_ASCII_RECORD.search(data)
     if match:  # float("\u0661") is 1.0: only ASCII digits make a number of an OBJ record
         line = data.count(b"\n", 0, match.start()) + 1
         raise MeshError(
