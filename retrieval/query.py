@@ -39,7 +39,7 @@ import nodalgraph as ng
 from nodalgraph.descriptors import REFERENCE_MEDIANS
 
 from .errors import RetrievalError
-from .hubness import mutual_proximity_distances
+from .hubness import moments, mutual_proximity_distances
 from .index import Index
 from .output import output_path, written_atomically
 from .parameters import plain_value
@@ -731,11 +731,7 @@ class Searcher:
         with np.errstate(over="ignore"):  # an overflow is refused just below
             distances = self._distances(features, rows)
         if not np.isfinite(distances).all():
-            # Both matrices are finite: only finite weights whose products overflow come here.
-            raise RetrievalError(
-                f"kind: the weights {self._kind_name()} make distances overflow float64; give "
-                "smaller weights (only their ratios change the ranking)"
-            )
+            raise self._overflow()
         ids = self.model_ids if rows is None else self.model_ids[rows]
         if self._mutual is not None:
             distances = self._mutual.rescaled(features, distances, rows, query_id)
@@ -751,6 +747,14 @@ class Searcher:
         kind = dict(self.kind) if isinstance(self.kind, Mapping) else self.kind
         return QueryResult(
             text, kind, k, self._ann is not None, tuple(hits), self._mutual is not None
+        )
+
+    def _overflow(self) -> RetrievalError:
+        # Both feature matrices are finite: only finite weights whose products overflow make an
+        # infinite distance.
+        return RetrievalError(
+            f"kind: the weights {self._kind_name()} make distances overflow float64; give "
+            "smaller weights (only their ratios change the ranking)"
         )
 
     def _distances(self, features, rows=None) -> np.ndarray:
@@ -920,26 +924,29 @@ class _Spreads:
             self.references = np.unique(np.linspace(0, n - 1, MP_REFERENCES).round().astype(int))
         means, stds = np.zeros(n), np.zeros(n)
         # In blocks of rows: the distances of each block to the references at once, with the
-        # operations of `Searcher._distances`, so that every number is a query's own.
+        # operations of `Searcher._distances`, so that every number is a query's own; the
+        # moments as `retrieval.mutual_proximity` takes them (`hubness.moments`).
         for start in range(0, n, _SPREAD_BLOCK):
             rows = np.arange(start, min(n, start + _SPREAD_BLOCK))
-            block = self._block_distances(rows)
+            with np.errstate(over="ignore"):  # an overflow is refused just below
+                block = self._block_distances(rows)
+            if not np.isfinite(block).all():
+                raise searcher._overflow()
             for position, row in enumerate(rows):
                 values = block[position][self.references != row]
                 if values.size:
-                    means[row], stds[row] = values.mean(), values.std()
+                    means[row], stds[row] = moments(values)
         self.means, self.stds = means, stds
 
     def _block_distances(self, rows) -> np.ndarray:
         total = 0
         for member in self._searcher._members:
-            with np.errstate(over="ignore"):
-                distance = ng.feature_distances(
-                    member.kind,
-                    member.features[rows],
-                    member.features[self.references],
-                    check_finite=False,
-                )
+            distance = ng.feature_distances(
+                member.kind,
+                member.features[rows],
+                member.features[self.references],
+                check_finite=False,
+            )
             if member.weight is None:
                 return distance
             total = total + member.weight * distance / REFERENCE_MEDIANS[member.kind]
@@ -954,11 +961,14 @@ class _Spreads:
         else:
             with np.errstate(over="ignore"):
                 values = self._searcher._distances(features, references)
+            if not np.isfinite(values).all():
+                raise self._searcher._overflow()
         if own_row is not None:
             values = values[references != own_row]
         if values.size == 0:
             return 0.0, 0.0
-        return float(values.mean()), float(values.std())
+        mean, std = moments(values)
+        return float(mean), float(std)
 
     def rescaled(self, features, distances, rows, query_id) -> np.ndarray:
         """The query's mutual-proximity distances to the models `rows` (all when None)."""

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.sparse
 
 import nodalgraph as ng
 import retrieval
@@ -127,6 +129,120 @@ def test_small_collections():
     assert result[0, 1:].tolist() == expected[1:].tolist()
 
 
+def line_distances(scale: float = 1.0) -> np.ndarray:
+    x = np.array([0.0, 1.0, 3.0, 7.0, 8.0])
+    return np.abs(np.subtract.outer(x, x)) * scale
+
+
+@pytest.mark.parametrize("scale", [1e300, 1e-300, 5e-324, 1e-320, 1e308 / 8])
+def test_extreme_magnitudes_give_the_result_of_the_unscaled_matrix(scale):
+    # z-scores do not see a common factor; the squares of the spreads would overflow (1e300)
+    # or vanish (1e-300: every spread 0, every distance 0) without each row's scaling. The
+    # integer distances times a subnormal are exact multiples of it.
+    expected = mutual_proximity(line_distances())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = mutual_proximity(line_distances(scale))
+        means, stds = spread(line_distances(scale))
+    np.testing.assert_allclose(result, expected, rtol=1e-13, atol=1e-15)
+    assert np.array_equal(result, result.T) and (np.diag(result) == 0).all()
+    if scale >= 1e-300:
+        unscaled = spread(line_distances())
+        np.testing.assert_allclose(means, unscaled[0] * scale, rtol=1e-14)
+        np.testing.assert_allclose(stds, unscaled[1] * scale, rtol=1e-14)
+
+
+def test_rows_of_very_different_scales_keep_their_own_spreads():
+    # Row 0's two distances are 1e-300 and 2e-300, the others' reach 1e300: each row's spread
+    # is its own, by hand.
+    d = np.array([[0.0, 1e-300, 2e-300], [1e-300, 0.0, 1e300], [2e-300, 1e300, 0.0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = mutual_proximity(d)
+    # Each row has two distances: their z-scores are -1 and +1.
+    low, high = (
+        -math.log(0.5 * math.erfc(-1 / math.sqrt(2))),
+        -math.log(0.5 * math.erfc(1 / math.sqrt(2))),
+    )
+    np.testing.assert_allclose(
+        result, [[0, 2 * low, low + high], [2 * low, 0, 2 * high], [low + high, 2 * high, 0]]
+    )
+
+
+def test_equal_distances_are_positive_zeros():
+    # Every side uninformative: 0.0, not -0.0 (which a table prints as "-0" and JSON as -0.0).
+    result = mutual_proximity(1.0 - np.eye(4))
+    assert (result == 0).all() and not np.signbit(result).any()
+    # Seven distances of 0.1 have a rounded mean and so a spread of rounding (1.4e-17), which
+    # made every z-score +1: equal distances have none.
+    assert (mutual_proximity(0.1 * (1.0 - np.eye(8))) == 0).all()
+    assert spread(0.1 * (1.0 - np.eye(8)))[1].tolist() == [0.0] * 8
+    far = mutual_proximity_distances(np.array([[5.0]]), [1.0], [0.0], [1.0], [0.0])
+    assert far.tolist() == [[0.0]] and not np.signbit(far).any()
+
+
+def test_integer_read_only_masked_and_nested_inputs_are_the_float_matrix():
+    d = line_distances()
+    expected = mutual_proximity(d)
+    frozen = d.copy()
+    frozen.flags.writeable = False
+    for given in (
+        d.astype(np.int64),
+        d.astype(np.uint8),
+        d.astype(np.float32),
+        d.tolist(),
+        frozen,
+        np.ma.masked_array(d, mask=False),
+    ):
+        assert np.array_equal(mutual_proximity(given), expected)
+    assert mutual_proximity(np.zeros((0, 0))).shape == (0, 0)
+    assert mutual_proximity([[5.0]]).tolist() == [[0.0]]
+
+
+def test_far_queries_stay_finite():
+    # A query far outside a model's spread: z = 1e300 / 1e-300 would overflow, and -log SF
+    # beyond z = 1.3e154 is infinite; such a side counts as Z_LIMIT, finite, and ranks last.
+    result = mutual_proximity_distances(
+        np.array([[1e300, 1e-300, 1.0]]), [0.0], [1e-300], [0.0, 0.0, 0.0], [1.0, 1.0, 1.0]
+    )
+    assert np.isfinite(result).all() and result[0, 0] > result[0, 2] > result[0, 1]
+
+
+def test_memory_is_the_input_the_result_and_blocks(monkeypatch):
+    # No temporary of the matrix's size: the spreads and the rescaling go by blocks of rows.
+    import tracemalloc
+
+    import retrieval.hubness
+
+    monkeypatch.setattr(retrieval.hubness, "_BLOCK", 1 << 14)
+    d = random_distances(7, n=800, dim=5)
+    tracemalloc.start()
+    try:
+        result = mutual_proximity(d)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert np.array_equal(result, result.T)
+    # The result, n**2 floats, and a few blocks of 2**14 entries beside it.
+    assert peak < 1.5 * d.nbytes
+
+
+@pytest.mark.parametrize(
+    ("arguments", "match"),
+    [
+        (([[1.0, np.nan]], [0.0], [1.0], [0.0, 0.0], [1.0, 1.0]), "distances must hold finite"),
+        (([[1.0, 2.0]], [0.0], [1.0], [0.0], [1.0]), r"means_y: expected 2 values"),
+        (([[1.0]], [0.0], [-1.0], [0.0], [1.0]), "stds_x must hold finite non-negative"),
+        (([1.0], [0.0], [1.0], [0.0], [1.0]), "distances must be a matrix, got shape"),
+        (([[1.0]], [[0.0]], [1.0], [0.0], [1.0]), "means_x must be a 1-D array"),
+        (([[1.0]], ["a"], [1.0], [0.0], [1.0]), "means_x must be a 1-D array of numbers"),
+    ],
+)
+def test_bad_spreads_are_refused(arguments, match):
+    with pytest.raises(RetrievalError, match=match):
+        mutual_proximity_distances(*arguments)
+
+
 @pytest.mark.parametrize(
     ("distances", "match"),
     [
@@ -136,6 +252,24 @@ def test_small_collections():
         ([[0.0, 1.0, 2.0], [1.0, 0.0, 1.0], [2.5, 1.0, 0.0]], "symmetric"),
         ([["a", "b"], ["c", "d"]], "square matrix of numbers"),
         ("nope", "square matrix"),
+        # Not distances, whatever NumPy would convert them to.
+        ([[False, True], [True, False]], "got booleans"),
+        ([[0, 1 + 1j], [1 - 1j, 0]], "got complex numbers"),
+        ([["0", "1"], ["1", "0"]], "got strings"),
+        ([[0, None], [None, 0]], "got Python objects"),
+        ([[0, 10**400], [10**400, 0]], "got Python objects"),
+        (np.ma.masked_array(np.zeros((2, 2)), mask=np.eye(2)), "2 masked entries"),
+        (scipy.sparse.csr_matrix(np.ones((2, 2))), "sparse matrix"),
+        (np.full((2, 2), np.longdouble("1e400")) * (1 - np.eye(2)), "beyond float64's range"),
+        # The first offending entry and the remedy are named.
+        (
+            [[0.0, 1.0, 2.0], [1.0, 0.0, -3.0], [2.0, -3.0, 0.0]],
+            r"negative values, first at \(1, 2\)",
+        ),
+        (
+            [[0.0, 1.0], [np.nextafter(1.0, 2.0), 0.0]],
+            r"d\[0, 1\] = 1.0 and d\[1, 0\] = 1.0000000000000002.*\(d \+ d.T\) / 2",
+        ),
     ],
 )
 def test_bad_matrices_are_refused(distances, match):
@@ -263,3 +397,47 @@ def test_query_command_ranks_by_mutual_proximity(small_index, capsys):
     assert main([*argv, "--mutual-proximity"]) == 0
     expected = retrieval.query(small_index, int(ids[0]), kind="hks", k=3, mutual_proximity=True)
     assert capsys.readouterr().out == expected.format_table()
+
+
+@pytest.mark.parametrize(
+    ("weights", "equivalent"),
+    [
+        ({"shape_dna": 1e300, "hks": 1.0}, (1.0, 1e-300)),
+        ({"shape_dna": 1e-300, "hks": 1e-300}, (1.0, 1.0)),
+        ({"shape_dna": 1e200, "hks": 2e200}, (1.0, 2.0)),
+    ],
+)
+def test_extreme_weights_rank_as_their_ratios(small_index, weights, equivalent):
+    # Mutual proximity does not see a common factor: weights of 1e300 or 1e-300 rank as their
+    # ratios (their spreads' squares overflowed or vanished: every distance tied, by id).
+    ids, _, d_dna = stored(small_index, "shape_dna")
+    _, _, d_hks = stored(small_index, "hks")
+    medians = ng.descriptors.REFERENCE_MEDIANS
+    d = equivalent[0] * d_dna / medians["shape_dna"] + equivalent[1] * d_hks / medians["hks"]
+    expected = mutual_proximity(d)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with retrieval.Searcher(small_index, weights, mutual_proximity=True) as searcher:
+            result = searcher.search(int(ids[0]), k=len(ids))
+    order = sorted(range(1, len(ids)), key=lambda j: (expected[0, j], ids[j]))
+    assert result.model_ids.tolist() == ids[order].tolist()
+    np.testing.assert_allclose(result.distances, expected[0, order], rtol=1e-9)
+
+
+def test_weights_that_overflow_are_refused_when_the_spreads_are_made(small_index):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(RetrievalError, match="make distances overflow float64"):
+            retrieval.Searcher(
+                small_index, {"shape_dna": 1e308, "hks": 1e308}, mutual_proximity=True
+            )
+
+
+def test_identical_descriptors_are_at_positive_zero(small_index):
+    _, descriptors, _ = stored(small_index, "hks")
+    searcher = retrieval.Searcher.from_descriptors([descriptors[0]] * 3, mutual_proximity=True)
+    for target in (0, descriptors[0], descriptors[1]):
+        result = searcher.search(target, k=3)
+        assert result.distances.tolist() == [0.0] * len(result.hits)
+        assert not np.signbit(result.distances).any()
+        assert "-0" not in result.format_table()
