@@ -42,7 +42,8 @@ __all__ = [
 
 #: How closely the node areas and ``nodal_area`` of a graph read from JSON must sum to the
 #: surface area, relative: each area is exact up to the rounding of its face sums (issue 23
-#: asks 1e-9 of them), and a hand-edited area is caught beyond it.
+#: asks 1e-9 of them), and a hand-edited area is caught beyond it. The lengths of the edges and
+#: same-sign contacts, sums of the nodal segments, may exceed ``nodal_length`` by as much.
 AREA_TOLERANCE = 1e-9
 
 #: The ``format`` and ``version`` fields of the JSON form of a `GraphSequence`.
@@ -877,13 +878,16 @@ def _graph_from_data(
         point_contacts=contacts,
         same_sign_contacts=same_sign,
     )
-    extra = (
-        set(attributes)
-        - set(_GRAPH_ATTRIBUTES)
-        - ({"same_sign_contacts"} if version == 1 else set())
-    )
+    known = set(_GRAPH_ATTRIBUTES) - ({"same_sign_contacts"} if version == 1 else set())
+    extra = set(attributes) - known
     if extra:
-        raise _Invalid(f"{where[:-1]} has unknown attributes {sorted(extra)}")
+        # Version 1 kept same-sign pairs as edges: a document of version 1 that also has
+        # same_sign_contacts is neither version (its list would be ignored).
+        hint = " (version 1 has none: a document with same_sign_contacts is version 2)"
+        raise _Invalid(
+            f"{where[:-1]} has unknown attributes {sorted(extra)}"
+            + (hint if "same_sign_contacts" in extra else "")
+        )
     for j, node in enumerate(nodes):
         node = _object(node, f"{path}.nodes[{j}]")
         where = f"{path}.nodes[{j}]."
@@ -954,6 +958,21 @@ def _graph_from_data(
         raise _Invalid(
             f"{path}.graph.point_contacts holds {list(touching[0])}, which is also an edge "
             "(domains that touch only at points are not adjacent)"
+        )
+    sharing = sorted(set(contacts) & {(d, e) for d, e, _ in same_sign})
+    if sharing:
+        raise _Invalid(
+            f"{path}.graph.point_contacts holds {list(sharing[0])}, which is also a same-sign "
+            "contact (domains that touch only at points share no zero line)"
+        )
+    # Each segment of the nodal set adds its length to one pair at most.
+    paired = math.fsum(length for _, _, length in graph.edges(data="length"))
+    paired += math.fsum(length for _, _, length in same_sign)
+    nodal_length = graph.graph["nodal_length"]
+    if paired > nodal_length * (1 + AREA_TOLERANCE):
+        raise _Invalid(
+            f"{path}: the lengths of the edges and same_sign_contacts sum to {paired!r}, more "
+            f"than nodal_length {nodal_length!r} (each nodal segment joins one pair at most)"
         )
     return nx.freeze(graph)
 

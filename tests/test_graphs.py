@@ -506,6 +506,76 @@ def test_zero_grid_diagonal_of_a_double_eigenvalue_is_a_same_sign_contact_not_an
         assert a.graph == b.graph and nx.utils.graphs_equal(a, b)
 
 
+@pytest.fixture(scope="module")
+def square_contacts_document() -> dict:
+    """The JSON document of G_7 of the Dirichlet 6 x 6 square: two same-sign contacts,
+    (0, 5) and (1, 3), and the point contacts (0, 3) and (1, 5)."""
+    mesh = ng.rectangle(1.0, 1.0, 6, 6)
+    spectrum = ng.eigensolve(ng.laplacian(mesh, "fem_linear", boundary="dirichlet"), k=8)
+    document = json.loads(ng.graph_sequence(spectrum, indices=[7]).to_json())
+    assert [c[:2] for c in document["graphs"][0]["graph"]["same_sign_contacts"]] == [[0, 5], [1, 3]]
+    assert document["graphs"][0]["graph"]["point_contacts"] == [[0, 3], [1, 5]]
+    return document
+
+
+def _as_version_1(document: dict) -> None:
+    document["version"] = 1
+    for data in document["graphs"]:
+        for d, e, length in data["graph"].pop("same_sign_contacts"):
+            data["edges"].append({"source": e, "target": d, "length": length})
+
+
+def _graph_of(document: dict) -> dict:
+    return document["graphs"][0]["graph"]
+
+
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [
+        # A pair is a point contact or shares a zero line, not both.
+        (
+            lambda d: _graph_of(d).update(point_contacts=[[0, 3], [0, 5], [1, 5]]),
+            r"point_contacts holds \[0, 5\], which is also a same-sign contact",
+        ),
+        (
+            lambda d: (_as_version_1(d), _graph_of(d).update(point_contacts=[[0, 3], [0, 5]])),
+            r"point_contacts holds \[0, 5\], which is also a same-sign contact",
+        ),
+        # Version 1 had no same_sign_contacts: such a list was silently ignored.
+        (
+            lambda d: (d.update(version=1), _graph_of(d).update(same_sign_contacts="garbage")),
+            r"unknown attributes \['same_sign_contacts'\] \(version 1 has none",
+        ),
+        # Each nodal segment joins one pair at most: the lengths sum to nodal_length at most.
+        (
+            lambda d: _graph_of(d)["same_sign_contacts"][0].__setitem__(2, 1e308),
+            "the lengths of the edges and same_sign_contacts sum to 1e[+]308, more than "
+            "nodal_length",
+        ),
+        (
+            lambda d: d["graphs"][0]["edges"][0].update(length=_graph_of(d)["nodal_length"]),
+            "sum to .*, more than nodal_length",
+        ),
+    ],
+)
+def test_json_same_sign_contacts_that_no_decomposition_gives_are_refused(
+    square_contacts_document, change, match
+):
+    document = json.loads(json.dumps(square_contacts_document))
+    change(document)
+    with pytest.raises(ng.NodalError, match=match):
+        ng.GraphSequence.from_json(json.dumps(document))
+
+
+def test_json_version_1_with_reversed_same_sign_edges_reads_as_version_2(square_contacts_document):
+    document = json.loads(json.dumps(square_contacts_document))
+    _as_version_1(document)
+    old = ng.GraphSequence.from_json(json.dumps(document))
+    assert (
+        old.to_json() == ng.GraphSequence.from_json(json.dumps(square_contacts_document)).to_json()
+    )
+
+
 def test_two_components_skip_both_constants_and_keep_each_mode_on_its_own():
     mesh, small_area, big_area = two_spheres()
     spectrum = ng.eigensolve(ng.laplacian(mesh, "fem_linear"), k=12)
