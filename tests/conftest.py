@@ -45,6 +45,18 @@ DATA = _shared_root() / "data"
 os.environ.setdefault("NODALGRAPH_SHARED", str(_shared_root()))
 
 
+def pytest_collection_modifyitems(items):
+    """The files that hold tests marked slow first, each file's tests in their order.
+
+    Under ``-n auto --dist loadfile`` a file is one unit of work, handed out in this order
+    (pyproject turns off pytest-xdist's own order, by number of tests, which put the long files
+    with few tests, the notebooks and the command lines, last): the long files start first and
+    the short ones fill in at the end, instead of one long file running alone at the end.
+    """
+    slow_files = {item.path for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: item.path not in slow_files)
+
+
 def shared_path(*parts: str) -> Path:
     """A path under ../shared/data/; skips the test when absent, fails under REQUIRE_SHARED=1."""
     path = DATA.joinpath(*parts)
