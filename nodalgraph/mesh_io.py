@@ -377,9 +377,11 @@ def _read_ply(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray]:
                 f"the file holds {len(body):,}"
             )
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # numpy's "no data" for empty lists
-            ply = plyfile.PlyData.read(io.BytesIO(data), mmap=False)
+        ply = _read_ascii_ply(data[:header_end], body) if text and declared else None
+        if ply is None:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)  # numpy's "no data" for empty lists
+                ply = plyfile.PlyData.read(io.BytesIO(data), mmap=False)
     except (plyfile.PlyParseError, ValueError, TypeError, IndexError, EOFError, MemoryError) as exc:
         if header_end >= 0 and declared:
             raise MeshError(
@@ -422,6 +424,97 @@ def _read_ply(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray]:
         which = np.flatnonzero(lengths == size)
         _add_group(groups, int(size), which, np.stack(rows[which]).astype(np.int64))
     return vertices, _triangulate(vertices, len(rows), groups, name)
+
+
+#: The NumPy types of the PLY scalar types, by both of their names.
+_PLY_TYPES = {
+    **dict.fromkeys(("char", "int8"), "i1"),
+    **dict.fromkeys(("uchar", "uint8"), "u1"),
+    **dict.fromkeys(("short", "int16"), "i2"),
+    **dict.fromkeys(("ushort", "uint16"), "u2"),
+    **dict.fromkeys(("int", "int32"), "i4"),
+    **dict.fromkeys(("uint", "uint32"), "u4"),
+    **dict.fromkeys(("float", "float32"), "f4"),
+    **dict.fromkeys(("double", "float64"), "f8"),
+}
+_PLY_INTEGER = rb"[-+]?[0-9]+"
+_PLY_DECIMAL = rb"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
+
+
+def _read_ascii_ply(header: bytes, body: bytes):
+    """The `plyfile.PlyData` of an ASCII PLY file, read a block at a time by NumPy, or None.
+
+    plyfile reads ASCII one value at a time (seconds for a Stanford scan of 35,947 vertices).
+    This reads the common layout into the same values: every element all scalar properties, or
+    one list property of one length (triangles), the numbers plain decimals within their types
+    (``np.float32(token)`` is the double nearest the token, rounded to float32, as here). Any
+    other layout, and any defect, gives None: plyfile then reads the file and words the error.
+    """
+    import plyfile
+
+    elements = []  # (name, count, [(property, type, list length type or None)])
+    for line in header.decode("latin-1").splitlines()[1:]:
+        words = line.split()
+        if not words or words[0] in ("format", "comment", "obj_info"):
+            continue
+        if words[0] == "element" and len(words) == 3 and words[2].isdigit():
+            elements.append((words[1], int(words[2]), []))
+        elif elements and words[:1] == ["property"] and len(words) == 3:
+            if words[1] not in _PLY_TYPES:
+                return None
+            elements[-1][2].append((words[2], _PLY_TYPES[words[1]], None))
+        elif elements and words[:2] == ["property", "list"] and len(words) == 5:
+            if not (words[2] in _PLY_TYPES and words[3] in _PLY_TYPES):
+                return None
+            if _PLY_TYPES[words[2]][0] not in "iu" or _PLY_TYPES[words[3]][0] not in "iu":
+                return None
+            elements[-1][2].append((words[4], _PLY_TYPES[words[3]], _PLY_TYPES[words[2]]))
+        else:
+            return None
+    names = [name for name, _, _ in elements]
+    if any(len({p[0] for p in props}) < len(props) for _, _, props in elements):
+        return None  # a property named twice: plyfile words it
+    lines = body.split(b"\n")
+    if len(set(names)) < len(names) or not body.isascii():
+        return None
+    if len(lines) < sum(count for _, count, _ in elements):
+        return None
+    made, start = [], 0
+    for name, count, properties in elements:
+        block = b"\n".join(lines[start : start + count])
+        start += count
+        lists = [p for p in properties if p[2] is not None]
+        if count == 0 or not properties or (lists and len(properties) > 1):
+            return None
+        if lists:
+            (key, kind, length_kind), first = lists[0], block.split(maxsplit=1)[:1]
+            n = int(first[0]) if first and first[0].isdigit() else 0
+            if not 0 < n <= np.iinfo(length_kind).max:
+                return None
+            record = rb"[ \t]*%d(?:[ \t]+%s){%d}[ \t\r]*" % (n, _PLY_INTEGER, n)
+            kinds = [kind] * n
+        else:
+            kinds = [kind for _, kind, _ in properties]
+            numbers = [_PLY_DECIMAL if kind[0] == "f" else _PLY_INTEGER for kind in kinds]
+            record = rb"[ \t]*" + rb"[ \t]+".join(numbers) + rb"[ \t\r]*"
+        if re.fullmatch(rb"(?:%s\n)*%s" % (record, record), block) is None:
+            return None
+        table = np.array(block.split(), dtype=np.float64).reshape(count, -1)[:, -len(kinds) :]
+        for column, kind in zip(table.T, kinds, strict=True):
+            limits = np.finfo(kind) if kind[0] == "f" else np.iinfo(kind)
+            if not (column.min() >= limits.min and column.max() <= limits.max):
+                return None  # inf, or beyond its type: plyfile's answer
+        if lists:
+            data = np.empty(count, dtype=[(key, object)])
+            data[key] = np.fromiter(table.astype(kind), dtype=object, count=count)
+            types = {"len_types": {key: length_kind}, "val_types": {key: kind}}
+            made.append(plyfile.PlyElement.describe(data, name, **types))
+        else:
+            data = np.empty(count, dtype=[(key, kind) for key, kind, _ in properties])
+            for column, (key, kind, _) in zip(table.T, properties, strict=True):
+                data[key] = column.astype(kind)
+            made.append(plyfile.PlyElement.describe(data, name))
+    return plyfile.PlyData(made, text=True)
 
 
 #: Sizes of the PLY scalar types, by both of their names.
