@@ -54,6 +54,19 @@ against an uninterrupted run; the same query, exact and approximate, in two proc
 byte) and ``retrieval cluster`` (``build_index(scheduler=...)`` with bad addresses, a closed
 ``Client``, ``jobs`` beside it).
 
+The thirteenth session's API has three more, after those: ``mutual proximity``
+(``retrieval.mutual_proximity``, ``hubness.spread`` and ``mutual_proximity_distances`` on matrices
+scaled by 1e300 to 5e-324, of every dtype, 0 x 0 to 40 x 40, equal, duplicate, NaN, infinite,
+asymmetric by an ulp, masked, sparse, and a 2,500 x 2,500 one under ``tracemalloc``; oracle: the
+definition in Python floats, ``math.erfc``, of the unscaled matrix), ``mutual proximity
+queries`` (``Searcher``, ``query`` and ``from_descriptors`` with ``mutual_proximity``: a query by
+id against the row of the definition over the index's matrix, weights of 1e300, 1e-300 and
+1e308, collections of one to three models and identical descriptors, tiny candidate counts;
+``query --mutual-proximity`` and ``evaluate --mutual-proximity`` under ``PYTHONWARNINGS=error``;
+the same query in two processes) and ``graphs v2`` (the same-sign contacts of the Dirichlet
+6 x 6 square's G_7 and G_8 in hostile JSON documents of versions 1 and 2, the picture and the
+nodal descriptors of those graphs).
+
 The references are deliberately independent of the library: the files are written here from known
 arrays and parsed back by strict readers of exactly the subset written (``_ref_off``, ...), the
 metrics are recomputed by brute force over all pairs of faces, the eigenvalues by dense LAPACK on
@@ -110,6 +123,9 @@ OWNERS = {
     "ann files": "retrieval.query",
     "retrieval cli": "retrieval.cli",
     "retrieval cluster": "retrieval.index",
+    "mutual proximity": "retrieval.hubness",
+    "mutual proximity queries": "retrieval.query",
+    "graphs v2": "graphs",
 }
 
 #: Share of the cases each category gets.
@@ -138,6 +154,10 @@ SHARES = {
     "ann files": 0.0125,
     "retrieval cli": 0.06,
     "retrieval cluster": 0.007,
+    # The thirteenth session (last, on top of --n; at --n 2000 each takes its whole table).
+    "mutual proximity": 0.045,
+    "mutual proximity queries": 0.03,
+    "graphs v2": 0.03,
 }
 
 RESULTS = ("error", "valid", "refused", "crash", "hang", "leaked", "wrong")
@@ -2676,6 +2696,8 @@ def run_env_expr(ng, judge, params, work: Path):
     (work / "plain").write_bytes(b"a regular file\n")
     if params.get("setup"):
         _setup(params["setup"], work, names)
+    if params.get("audit13"):
+        _names13(ng, names, work)
     before = {p for p in work.rglob("*")}
     call = lambda: eval(params["expr"], names)  # noqa: E731, S307 - the audit's own expressions
     check = _checks(ng, params, names, work)
@@ -2698,6 +2720,8 @@ def _checks(ng, params, names, work):
     extra = params.get("extra")
     if kind is None:
         return None
+    if params.get("audit13") and _checks13(ng, kind, names) is not None:
+        return _checks13(ng, kind, names)
     if params.get("env24"):
         return _checks24(ng, kind, names)
     if params.get("env23") and _checks23(ng, kind, names) is not None:
@@ -7519,6 +7543,16 @@ def _cli_output_problem(check, out: str, work: Path) -> str | None:
             if not all(json.dumps(label)[1:-1] in text for label in HOSTILE_LABELS):
                 return "info --json does not give the labels as written"
         return None
+    if check == "mp_json":
+        data = json.loads(out)
+        if data.get("mutual_proximity") is not True:
+            return f"mutual_proximity is {data.get('mutual_proximity')!r} in the JSON"
+        if any(str(hit["distance"]).startswith("-") for hit in data["hits"]):
+            return "a negative distance (-0.0?) in the JSON"
+        return None
+    if check == "mp_rows":
+        rows = [line.split()[0] for line in out.splitlines() if "+mp " in line]
+        return None if rows else "no KIND+mp row in the table"
     if check == "json_file":
         try:
             json.loads((work / "r.json").read_text())
@@ -7589,7 +7623,8 @@ def run_retrieval_cli(ng, judge, params, work: Path):
     cmd = _retrieval_command(params["form"], params["args"])
     try:
         proc = subprocess.run(
-            cmd, cwd=work, env=_cli_environ(), capture_output=True, text=True,
+            cmd, cwd=work, env={**_cli_environ(), **params.get("env", {})}, capture_output=True,
+            text=True,
             timeout=params["timeout"],
         )  # fmt: skip
     except subprocess.TimeoutExpired:
@@ -7704,6 +7739,772 @@ def run_retrieval_twice(ng, judge, params, work: Path):
 
 
 # =============================================================================================
+# The thirteenth session's API: mutual proximity (retrieval/hubness.py, Searcher and the
+# command line with mutual_proximity) and the graphs' same_sign_contacts with JSON version 2.
+
+#: The 5-point line of the hand-worked cases (distances 0..8, exact in every scale tried).
+_LINE13 = np.abs(np.subtract.outer([0.0, 1.0, 3.0, 7.0, 8.0], [0.0, 1.0, 3.0, 7.0, 8.0]))
+
+
+def _mp_brute(d) -> np.ndarray:
+    """Schnitzer et al.'s -log SF_i(d_ij) - log SF_j(d_ij) by the definition, in Python floats
+    (math.fsum, math.erfc) over the matrix divided by its largest entry (a common factor
+    changes no z-score): the reference of the mutual-proximity cases."""
+    d = np.asarray(d, dtype=float)
+    n = len(d)
+    top = float(d.max()) if d.size else 0.0
+    rows = [[float(x) / top if top > 0 else 0.0 for x in row] for row in d.tolist()]
+    spreads = []
+    for i in range(n):
+        values = [rows[i][j] for j in range(n) if j != i]
+        mean = math.fsum(values) / len(values) if values else 0.0
+        var = math.fsum((v - mean) ** 2 for v in values) / len(values) if values else 0.0
+        spreads.append((mean, math.sqrt(var), len(set(values)) <= 1))
+    out = np.zeros((n, n))
+    for i in range(n):
+        for j in range(n):
+            if i == j:
+                continue
+            total = 0.0
+            for mean, std, equal in (spreads[i], spreads[j]):
+                if not equal and std > 0:
+                    z = (rows[i][j] - mean) / std
+                    total -= math.log(0.5 * math.erfc(z / math.sqrt(2.0)))
+            out[i, j] = total
+    return out
+
+
+def _mp_problem(m, caught, n=None) -> str | None:
+    """What a mutual-proximity matrix satisfies: float64, square, finite, non-negative,
+    symmetric to the bit, a 0 diagonal, no -0.0, and no warning on the way."""
+    if caught:
+        return f"warned: {caught[0].category.__name__}: {_short(caught[0].message, 100)}"
+    if not isinstance(m, np.ndarray) or m.dtype != np.float64 or m.ndim != 2:
+        return f"returned {_describe(m)}"
+    if m.shape[0] != m.shape[1] or (n is not None and m.shape != (n, n)):
+        return f"shape {m.shape}"
+    if not np.isfinite(m).all() or (m < 0).any():
+        return "non-finite or negative values"
+    if not np.array_equal(m, m.T):
+        return "not symmetric to the bit"
+    if (np.diag(m) != 0).any():
+        return "a non-zero diagonal"
+    if np.signbit(m).any():
+        return "-0.0 entries (a table prints them as -0)"
+    return None
+
+
+def _fused13(ng, names, kind):
+    """The ids and the distance matrix of `kind` (a name or {kind: weight}) over the audit's
+    index, by ng.descriptor_distances and the fusion's sum of w d / median."""
+    import retrieval
+
+    with retrieval.Index(names["Q"]) as index:
+        kinds = [kind] if isinstance(kind, str) else list(kind)
+        matrices = {}
+        for name in kinds:
+            ids, descriptors = index.descriptors(name)
+            matrices[name] = ng.descriptor_distances(descriptors)
+    if isinstance(kind, str):
+        return ids, matrices[kind]
+    medians = ng.descriptors.REFERENCE_MEDIANS
+    top = max(kind.values())  # only the weights' ratios matter; these stay in range
+    total = sum((w / top) * matrices[name] / medians[name] for name, w in kind.items())
+    return ids, total
+
+
+def _checks13(ng, kind: str, names):
+    """The checks of the thirteenth session's expressions, by name."""
+    import retrieval
+
+    if kind == "mp":
+        return lambda m, caught: _mp_problem(m, caught)
+    if kind.startswith("mp_as:"):
+        # The result equals the brute-force mutual proximity of another matrix (the same one
+        # unscaled, or converted), to rounding.
+        reference = eval(kind[6:], names)  # noqa: S307 - the audit's own expression
+
+        def check(m, caught):
+            problem = _mp_problem(m, caught, len(reference))
+            if problem:
+                return problem
+            want = _mp_brute(reference)
+            if not np.allclose(m, want, rtol=1e-9, atol=1e-12):
+                worst = float(np.abs(m - want).max())
+                return f"differs from the definition by {worst:.3g}: {m[0, 1:4]} vs {want[0, 1:4]}"
+            return None
+
+        return check
+    if kind.startswith("spread_as:"):
+        reference, scale = eval(kind[10:], names)  # noqa: S307
+
+        def check(pair, caught):
+            if caught:
+                return f"warned: {caught[0].category.__name__}: {_short(caught[0].message, 100)}"
+            means, stds = pair
+            d = np.asarray(reference, dtype=float)
+            others = d[~np.eye(len(d), dtype=bool)].reshape(len(d), -1)
+            if not (
+                np.allclose(means, others.mean(axis=1) * scale, rtol=1e-12, atol=0)
+                and np.allclose(stds, others.std(axis=1) * scale, rtol=1e-12, atol=0)
+            ):
+                return f"spreads {stds[:3]} vs {others.std(axis=1)[:3] * scale}"
+            return None
+
+        return check
+    if kind == "mpd":
+
+        def check(m, caught):
+            if caught:
+                return f"warned: {caught[0].category.__name__}: {_short(caught[0].message, 100)}"
+            m = np.asarray(m)
+            if not np.isfinite(m).all() or (m < 0).any() or np.signbit(m).any():
+                return f"not finite, non-negative and +0: {m.ravel()[:4]}"
+            return None
+
+        return check
+    if kind == "memory":
+        # No temporary of the matrix's size: at most the result and blocks beside the input.
+        def check(outcome, caught):
+            m, peak, nbytes = outcome
+            problem = _mp_problem(m, caught)
+            if problem:
+                return problem
+            if peak > nbytes + (100 << 20):
+                return (
+                    f"a peak of {peak / nbytes:.1f} times the matrix's size: temporaries of its "
+                    "size beside the result"
+                )
+            return None
+
+        return check
+    if kind.startswith("mpq_row:"):
+        # A query by model id ranks as its row of the brute-force mutual proximity of the
+        # collection's matrix (Searcher's documented equivalence).
+        kind_expr = kind[8:]
+
+        def check(result, caught):
+            problem = _result_problem(result, retrieval)
+            if problem:
+                return problem
+            if caught:
+                return f"warned: {caught[0].category.__name__}: {_short(caught[0].message, 100)}"
+            if not result.mutual_proximity or result.to_dict().get("mutual_proximity") is not True:
+                return "the result does not say mutual_proximity"
+            ids, d = _fused13(ng, names, eval(kind_expr, names))  # noqa: S307
+            want = _mp_brute(d)
+            row = ids.tolist().index(names["FID"])
+            order = sorted(
+                (j for j in range(len(ids)) if j != row), key=lambda j: (want[row, j], ids[j])
+            )[: len(result.hits)]
+            got = result.model_ids.tolist()
+            if got != ids[order].tolist():
+                if np.allclose(result.distances, want[row, order], rtol=1e-9, atol=1e-12):
+                    return None  # ties within rounding may order either way
+                return f"ranks {got}, the definition's {ids[order].tolist()}"
+            if not np.allclose(result.distances, want[row, order], rtol=1e-9, atol=1e-12):
+                return f"distances {result.distances[:3]} vs {want[row, order][:3]}"
+            return None
+
+        return check
+    if kind in ("mpq", "mpq_zero"):
+
+        def check(result, caught):
+            problem = _result_problem(result, retrieval)
+            if problem:
+                return problem
+            if caught:
+                return f"warned: {caught[0].category.__name__}: {_short(caught[0].message, 100)}"
+            if np.signbit(result.distances).any():
+                return f"-0.0 distances: {result.distances.tolist()}"
+            if kind == "mpq_zero" and (result.distances != 0).any():
+                return f"identical descriptors at {result.distances.tolist()}, not 0"
+            return None
+
+        return check
+    if kind.startswith("mpq_same:"):
+        reference_expr = kind[9:]
+
+        def check(result, caught):
+            problem = _result_problem(result, retrieval)
+            if problem:
+                return problem
+            if caught:
+                return f"warned: {caught[0].category.__name__}: {_short(caught[0].message, 100)}"
+            reference = eval(reference_expr, names)  # noqa: S307
+            if result.model_ids.tolist() != reference.model_ids.tolist():
+                return f"ranks {result.model_ids.tolist()}, {reference.model_ids.tolist()}"
+            if not np.allclose(result.distances, reference.distances, rtol=1e-9, atol=1e-12):
+                return f"distances {result.distances[:3]} vs {reference.distances[:3]}"
+            return None
+
+        return check
+    if kind == "no_warning":
+        return lambda value, caught: (
+            f"warned: {caught[0].category.__name__}: {_short(caught[0].message, 100)}"
+            if caught
+            else None
+        )
+    if kind.startswith("sequence_as:"):
+        reference_expr = kind[12:]
+
+        def check(seq, caught):
+            problem = _sequence_problem(seq, ng)
+            if problem:
+                return problem
+            reference = eval(reference_expr, names)  # noqa: S307
+            if seq.to_json() != reference.to_json():
+                return "differs from the version-2 document's sequence"
+            for g in seq.graphs:
+                contacts = {tuple(p) for p in g.graph["point_contacts"]}
+                same = {(d, e) for d, e, _ in g.graph["same_sign_contacts"]}
+                if contacts & same or any(g.has_edge(d, e) for d, e in same):
+                    return "a pair is an edge, a point contact and a same-sign contact at once"
+            return None
+
+        return check
+    if kind == "json":
+
+        def check(data, caught):
+            text = json.dumps(data, allow_nan=False)
+            return "-0.0 in the JSON" if "-0.0" in text else None
+
+        return check
+    if kind == "sequence":
+        return lambda seq, caught: _sequence_problem(seq, ng)
+    if kind == "png":
+        return lambda path, caught: _png_problem(path)
+    if kind == "descriptor":
+        return lambda d, caught: _descriptor_problem(d, ng)
+    return None
+
+
+def _square13(ng):
+    """The Dirichlet 6 x 6 unit square's spectrum (k = 9) and its G_7..G_9 (same-sign contacts
+    in G_7 and G_8), once a worker."""
+    if "square" not in _ENV23:
+        mesh = ng.rectangle(1.0, 1.0, 6, 6)
+        spectrum = ng.eigensolve(ng.laplacian(mesh, "fem_linear", boundary="dirichlet"), 9)
+        _ENV23["square"] = (spectrum, ng.graph_sequence(spectrum, [7, 8, 9]))
+    return _ENV23["square"]
+
+
+def _version_1(text: str, *, keep=False, reverse=False, garbage=False) -> str:
+    """A version-2 document as version 1 wrote it: the same-sign contacts as edges (`reverse`:
+    source > target), the attribute dropped unless `keep` (or replaced by "garbage")."""
+    document = json.loads(text)
+    document["version"] = 1
+    for data in document["graphs"]:
+        contacts = data["graph"]["same_sign_contacts"]
+        if not keep:
+            del data["graph"]["same_sign_contacts"]
+        if garbage:
+            data["graph"]["same_sign_contacts"] = "garbage"
+        for d, e, length in contacts:
+            ends = (e, d) if reverse else (d, e)
+            data["edges"].append({"source": ends[0], "target": ends[1], "length": length})
+    return json.dumps(document)
+
+
+def _names13(ng, names, work: Path):
+    import tracemalloc
+
+    import retrieval
+    import retrieval.hubness
+
+    def traced(fn, *args):
+        """The result of fn(*args) and the peak of the memory allocated meanwhile (tracemalloc
+        sees NumPy's buffers), with the size of the input."""
+        tracemalloc.start()
+        try:
+            value = fn(*args)
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+        return value, peak, np.asarray(args[0]).nbytes
+
+    def ulp_off(d, i=0, j=2):
+        d = np.array(d, dtype=float)
+        d[i, j] = np.nextafter(d[i, j], np.inf)
+        return d
+
+    def masked(d, entries=()):
+        mask = np.zeros(np.shape(d), dtype=bool)
+        for at in entries:
+            mask[at] = True
+        return np.ma.masked_array(d, mask=mask)
+
+    def frozen(d):
+        d = np.array(d)
+        d.flags.writeable = False
+        return d
+
+    def setitem(a, at, v):
+        a = np.array(a)
+        a[at] = v
+        return a
+
+    def random_distances(n, dim=8, seed=13):
+        points = np.random.default_rng(seed).standard_normal((n, dim))
+        return np.sqrt(((points[:, None, :] - points[None, :, :]) ** 2).sum(-1))
+
+    names.update(
+        retrieval=retrieval,
+        MP=retrieval.mutual_proximity,
+        SPREAD=retrieval.hubness.spread,
+        MPD=retrieval.hubness.mutual_proximity_distances,
+        L=_LINE13,
+        ulp_off=ulp_off,
+        masked=masked,
+        frozen=frozen,
+        setitem=setitem,
+        traced=traced,
+        random_distances=random_distances,
+        scipy_sparse=__import__("scipy.sparse").sparse.csr_matrix,
+        json=json,
+        v1=_version_1,
+    )
+    if "Q" in names:
+
+        def hks_descriptors(count):
+            with retrieval.Index(names["Q"]) as index:
+                return index.descriptors("hks")[1][:count]
+
+        names["hks_descriptors"] = hks_descriptors
+    spectrum, sequence = _square13(ng)
+    names.update(DSPEC=spectrum, DSEQ=sequence, DJS=sequence.to_json(), edit=_json_edit)
+
+
+#: retrieval.mutual_proximity, spread and mutual_proximity_distances on hand-made matrices.
+MP_TABLE = [
+    ("MP(L)", "valid", [], "mp_as:L"),
+    ("MP(L * 1e300)", "valid", [], "mp_as:L"),
+    ("MP(L * (1.7e308 / 8))", "valid", [], "mp_as:L"),
+    ("MP(L * 1e-300)", "valid", [], "mp_as:L"),
+    ("MP(L * 5e-324)", "valid", [], "mp_as:L"),
+    ("MP(L * 1e-320)", "valid", [], "mp_as:L"),
+    ("MP(L.astype(np.int64))", "valid", [], "mp_as:L"),
+    ("MP(L.astype(np.uint8))", "valid", [], "mp_as:L"),
+    ("MP(L.astype(np.float16))", "valid", [], "mp_as:L"),
+    ("MP(L.astype(np.float32))", "valid", [], "mp_as:L"),
+    ("MP(L.astype(np.longdouble))", "valid", [], "mp_as:L"),
+    ("MP(L.tolist())", "valid", [], "mp_as:L"),
+    ("MP([[int(x) for x in row] for row in L.tolist()])", "valid", [], "mp_as:L"),
+    ("MP(frozen(L))", "valid", [], "mp_as:L"),
+    ("MP(masked(L))", "valid", [], "mp_as:L"),
+    ("MP(L + np.eye(5))", "valid", [], "mp_as:L"),
+    ("MP(np.zeros((0, 0)))", "valid", [], "mp"),
+    ("MP(np.zeros((1, 1)))", "valid", [], "mp_as:np.zeros((1, 1))"),
+    ("MP([[7.0]])", "valid", [], "mp_as:np.zeros((1, 1))"),
+    ("MP([[0.0, 2.0], [2.0, 0.0]])", "valid", [], "mp_as:[[0.0, 2.0], [2.0, 0.0]]"),
+    ("MP(1.0 - np.eye(6))", "valid", [], "mp_as:1.0 - np.eye(6)"),
+    ("MP(0.1 * (1.0 - np.eye(8)))", "valid", [], "mp_as:1.0 - np.eye(8)"),
+    ("MP(np.zeros((5, 5)))", "valid", [], "mp_as:np.zeros((5, 5))"),
+    (
+        "MP(setitem(setitem(L, (0, 1), 0.0), (1, 0), 0.0))",
+        "valid",
+        [],
+        "mp_as:setitem(setitem(L, (0, 1), 0.0), (1, 0), 0.0)",
+    ),
+    (
+        "MP([[0, 1e-300, 2e-300], [1e-300, 0, 1e300], [2e-300, 1e300, 0]])",
+        "valid",
+        [],
+        "mp_as:[[0, 1, 2], [1, 0, 3], [2, 3, 0]]",
+    ),
+    ("MP(random_distances(40))", "valid", [], "mp_as:random_distances(40)"),
+    ("MP(random_distances(40) * 1e250)", "valid", [], "mp_as:random_distances(40)"),
+    ("MP(random_distances(40) * 1e-250)", "valid", [], "mp_as:random_distances(40)"),
+    # Bad matrices: one RetrievalError naming distances.
+    ("MP(L > 0)", "error", ["distances", "boolean"], None),
+    ("MP(L + 0j)", "error", ["distances", "complex"], None),
+    ("MP(L + 1j)", "error", ["distances", "complex"], None),
+    ("MP(L.astype(str))", "error", ["distances", "string"], None),
+    ("MP(L.astype(object))", "either", ["distances"], "mp_as:L"),
+    ("MP([[0, None], [None, 0]])", "error", ["distances"], None),
+    ("MP([[0, 10**400], [10**400, 0]])", "error", ["distances"], None),
+    ("MP(np.full((2, 2), np.longdouble('1e400')) * (1 - np.eye(2)))", "error", ["distances"], None),
+    ("MP([[0, 1], [1]])", "error", ["distances"], None),
+    ("MP([])", "error", ["distances"], None),
+    ("MP(None)", "error", ["distances"], None),
+    ("MP('nope')", "error", ["distances"], None),
+    ("MP({})", "error", ["distances"], None),
+    ("MP(3.0)", "error", ["distances"], None),
+    ("MP(np.zeros((2, 3)))", "error", ["distances", "square"], None),
+    ("MP(np.zeros((2, 2, 2)))", "error", ["distances", "square"], None),
+    ("MP(setitem(L, (0, 1), nan))", "error", ["distances", "NaN"], None),
+    ("MP(setitem(setitem(L, (0, 1), nan), (1, 0), nan))", "error", ["distances", "NaN"], None),
+    ("MP(setitem(setitem(L, (0, 1), inf), (1, 0), inf))", "error", ["distances", "infinite"], None),
+    ("MP(setitem(setitem(L, (0, 1), -1), (1, 0), -1))", "error", ["distances", "negative"], None),
+    ("MP(setitem(L, (2, 2), nan))", "error", ["distances", "NaN"], None),
+    ("MP(ulp_off(L))", "error", ["distances", "symmetric"], None),
+    ("MP(setitem(L, (0, 1), 2.0))", "error", ["distances", "symmetric"], None),
+    ("MP(masked(L, [(0, 1), (1, 0)]))", "error", ["distances", "masked"], None),
+    ("MP(masked(L, [(2, 2)]))", "either", ["distances", "masked"], "mp_as:L"),
+    ("MP(scipy_sparse(L))", "error", ["distances", "sparse"], None),
+    # spread
+    ("SPREAD(L)", "valid", [], "spread_as:(L, 1.0)"),
+    ("SPREAD(L * 1e300)", "valid", [], "spread_as:(L, 1e300)"),
+    ("SPREAD(L * 1e-300)", "valid", [], "spread_as:(L, 1e-300)"),
+    ("SPREAD(np.full((3, 3), 1e308))", "valid", [], "spread_as:(np.ones((3, 3)), 1e308)"),
+    ("SPREAD(ulp_off(L))", "valid", [], "spread_as:(ulp_off(L), 1.0)"),
+    ("SPREAD(L > 0)", "error", ["distances"], None),
+    ("SPREAD(np.zeros((2, 3)))", "error", ["distances"], None),
+    # mutual_proximity_distances (the query-time form)
+    ("MPD([[1.0, 2.0]], [1.5], [0.5], [1.0, 1.0], [0.5, 0.5])", "valid", [], "mpd"),
+    ("MPD(np.array([[1.0, 2.0]]), [1.5], [0.0], [1.0, 1.0], [0.0, 0.0])", "valid", [], "mpd"),
+    ("MPD([[1e300]], [0.0], [1e-300], [0.0], [1e-300])", "valid", [], "mpd"),
+    ("MPD([[1e-300]], [1e-300], [1e-300], [0.0], [1e-300])", "valid", [], "mpd"),
+    ("MPD([[nan]], [0.0], [1.0], [0.0], [1.0])", "error", ["distances"], None),
+    ("MPD([[1.0]], [0.0], [-1.0], [0.0], [1.0])", "error", ["stds_x"], None),
+    ("MPD([[1.0]], [inf], [1.0], [0.0], [1.0])", "error", ["means_x"], None),
+    ("MPD([[1.0, 2.0]], [0.0], [1.0], [0.0], [1.0])", "error", ["means_y"], None),
+    ("MPD([1.0], [0.0], [1.0], [0.0], [1.0])", "error", ["distances"], None),
+    ("MPD([[1.0]], 0.0, [1.0], [0.0], [1.0])", "error", ["means_x"], None),
+    ("MPD([[1.0]], ['a'], [1.0], [0.0], [1.0])", "error", ["means_x"], None),
+    # Memory: the result and blocks of rows (100 MB at most), no temporary of the matrix's size
+    # (or n**3) beside it.
+    ("traced(MP, random_distances(2500, 4))", "valid", [], "memory"),
+]
+
+#: Searcher, query and from_descriptors with mutual_proximity, over the issue-24 index.
+MPQ_TABLE = [
+    ("exact(mutual_proximity=True)", "valid", [], "mpq_row:'shape_dna'"),
+    ("exact('hks', k=10, mutual_proximity=True)", "valid", [], "mpq_row:'hks'"),
+    ("exact('nodal_counts', k=10, mutual_proximity=True)", "valid", [], "mpq_row:'nodal_counts'"),
+    (
+        "exact({'shape_dna': 1, 'hks': 2}, k=10, mutual_proximity=True)",
+        "valid",
+        [],
+        "mpq_row:{'shape_dna': 1, 'hks': 2}",
+    ),
+    (
+        "exact({'shape_dna': 1e300, 'hks': 1.0}, k=10, mutual_proximity=True)",
+        "valid",
+        [],
+        "mpq_row:{'shape_dna': 1e300, 'hks': 1.0}",
+    ),
+    (
+        "exact({'shape_dna': 1e200, 'hks': 1e200}, k=10, mutual_proximity=True)",
+        "valid",
+        [],
+        "mpq_row:{'shape_dna': 1, 'hks': 1}",
+    ),
+    (
+        "exact({'shape_dna': 1e-300, 'hks': 1e-300}, k=10, mutual_proximity=True)",
+        "valid",
+        [],
+        "mpq_row:{'shape_dna': 1, 'hks': 1}",
+    ),
+    (
+        "exact({'shape_dna': 1e-300, 'hks': 1.0}, k=10, mutual_proximity=True)",
+        "valid",
+        [],
+        "mpq_row:{'shape_dna': 1e-300, 'hks': 1.0}",
+    ),
+    (
+        "exact({'shape_dna': 1e308, 'hks': 1e308}, mutual_proximity=True)",
+        "error",
+        ["weights", "overflow"],
+        None,
+    ),
+    (
+        "exact({'shape_dna': 1e307, 'hks': 1e-307}, mutual_proximity=True)",
+        "either",
+        ["weights", "overflow"],
+        "mpq",
+    ),
+    ("exact(mutual_proximity=np.True_)", "valid", [], "mpq_row:'shape_dna'"),
+    ("exact(mutual_proximity=1)", "error", ["mutual_proximity"], None),
+    ("exact(mutual_proximity='yes')", "error", ["mutual_proximity"], None),
+    ("exact(mutual_proximity=None)", "error", ["mutual_proximity"], None),
+    ("exact(mutual_proximity=[True])", "error", ["mutual_proximity"], None),
+    ("exact(k=10, include_query=True, mutual_proximity=True)", "valid", [], "include_query"),
+    ("exact(k=3, approximate=True, mutual_proximity=True)", "valid", [], "mpq"),
+    (
+        "retrieval.Searcher(Q, 'shape_dna', approximate=True, candidates=1, "
+        "mutual_proximity=True).search(FID, k=1)",
+        "valid",
+        [],
+        "mpq",
+    ),
+    (
+        "retrieval.Searcher(Q, 'shape_dna', approximate=True, candidates=2, "
+        "mutual_proximity=True).search(FID, k=5, include_query=True)",
+        "valid",
+        [],
+        "mpq",
+    ),
+    (
+        "retrieval.Searcher(Q, 'hks', approximate=True, candidates=6, "
+        "mutual_proximity=True).search(FID, k=5)",
+        "valid",
+        [],
+        "mpq_same:exact('hks', k=5, mutual_proximity=True)",
+    ),
+    (
+        "retrieval.query(Q, F, kind='shape_dna', k=6, mutual_proximity=True)",
+        "valid",
+        [],
+        "mpq_same:retrieval.query(Q, SD(), kind='shape_dna', k=6, mutual_proximity=True)",
+    ),
+    (
+        "retrieval.query(Q, DESCRIBED(), kind={'shape_dna': 1, 'hks': 1}, k=6, "
+        "mutual_proximity=True)",
+        "valid",
+        [],
+        "mpq_same:retrieval.query(Q, F, kind={'shape_dna': 1, 'hks': 1}, k=6, "
+        "mutual_proximity=True)",
+    ),
+    ("retrieval.query(Q, ICO, kind='shape_dna', mutual_proximity=True)", "valid", [], "mpq"),
+    (
+        "retrieval.query(Q, W / 'empty.off', kind='hks', mutual_proximity=True)",
+        "error",
+        ["empty.off"],
+        None,
+    ),
+    (
+        "retrieval.query(Q, HK(), kind='shape_dna', mutual_proximity=True)",
+        "error",
+        ["shape_dna"],
+        None,
+    ),
+    # Collections of 1, 2 and 3 models, identical descriptors, from descriptors.
+    ("from_descriptors([SD()], mutual_proximity=True).search(0, k=3)", "valid", [], "mpq"),
+    (
+        "from_descriptors([SD()], mutual_proximity=True).search(0, k=3, include_query=True)",
+        "valid",
+        [],
+        "mpq_zero",
+    ),
+    ("from_descriptors([SD()], mutual_proximity=True).search(SD(), k=3)", "valid", [], "mpq_zero"),
+    (
+        "from_descriptors([SD(), SD()], mutual_proximity=True).search(0, k=3)",
+        "valid",
+        [],
+        "mpq_zero",
+    ),
+    ("from_descriptors([SD()] * 3, mutual_proximity=True).search(0, k=3)", "valid", [], "mpq_zero"),
+    (
+        "from_descriptors([SD()] * 3, mutual_proximity=True).search(SD(), k=3)",
+        "valid",
+        [],
+        "mpq_zero",
+    ),
+    (
+        "from_descriptors([HK()] * 3, mutual_proximity=True).search(1, k=3)",
+        "valid",
+        [],
+        "mpq_zero",
+    ),
+    (
+        "from_descriptors([SD()] * 3, mutual_proximity=True, approximate=True, candidates=1)"
+        ".search(0, k=2)",
+        "valid",
+        [],
+        "mpq_zero",
+    ),
+    ("from_descriptors([], mutual_proximity=True)", "error", ["descriptors"], None),
+    ("from_descriptors([SD()], mutual_proximity='no')", "error", ["mutual_proximity"], None),
+    (
+        "from_descriptors(hks_descriptors(2), mutual_proximity=True).search(HK(), k=2)",
+        "valid",
+        [],
+        "mpq",
+    ),
+    (
+        "from_descriptors(hks_descriptors(3), mutual_proximity=True).search(0, k=2)",
+        "valid",
+        [],
+        "mpq",
+    ),
+    # The JSON of the result.
+    ("exact(mutual_proximity=True).to_dict()", "valid", [], "json"),
+    (
+        "exact(mutual_proximity=True).write_json(W / 'r.json')",
+        "valid",
+        [],
+        "no_warning",
+    ),
+]
+
+#: The same-sign contacts of G_7 and G_8 of the Dirichlet 6 x 6 square, and their JSON.
+GRAPHS13_TABLE = [
+    ("DSEQ", "valid", [], "sequence_as:DSEQ"),
+    ("ng.GraphSequence.from_json(DJS)", "valid", [], "sequence_as:DSEQ"),
+    ("ng.GraphSequence.from_json(v1(DJS))", "valid", [], "sequence_as:DSEQ"),
+    ("ng.GraphSequence.from_json(v1(DJS, reverse=True))", "valid", [], "sequence_as:DSEQ"),
+    ("ng.GraphSequence.from_json(v1(DJS, keep=True))", "error", ["same_sign_contacts"], None),
+    ("ng.GraphSequence.from_json(v1(DJS, garbage=True))", "error", ["same_sign_contacts"], None),
+    (
+        "ng.GraphSequence.from_json(edit(v1(DJS), 'graphs/0/graph/point_contacts', "
+        "[[0, 3], [0, 5], [1, 5]]))",
+        "error",
+        ["point_contacts"],
+        None,
+    ),
+    (
+        "ng.GraphSequence.from_json(edit(v1(DJS), 'graphs/0/edges/0/length', 0))",
+        "error",
+        ["length"],
+        None,
+    ),
+    ("ng.GraphSequence.from_json(edit(DJS, 'version', 3))", "error", ["version"], None),
+    ("ng.GraphSequence.from_json(edit(DJS, 'version', 1.0))", "error", ["version"], None),
+    ("ng.GraphSequence.from_json(edit(DJS, 'version', True))", "error", ["version"], None),
+    ("ng.GraphSequence.from_json(edit(DJS, 'version', '2'))", "error", ["version"], None),
+]
+_SS13 = "graphs/0/graph/same_sign_contacts"
+GRAPHS13_TABLE += [
+    (f"ng.GraphSequence.from_json(edit(DJS, {path!r}, {value!r}))", "error", names, None)
+    for path, value, names in [
+        (_SS13, "<delete>", ["same_sign_contacts"]),
+        (_SS13, "x", ["same_sign_contacts"]),
+        (_SS13, {}, ["same_sign_contacts"]),
+        (_SS13, None, ["same_sign_contacts"]),
+        (_SS13, [[0, 5]], ["same_sign_contacts[0]"]),
+        (_SS13, [[0, 5, 0.2357, 1]], ["same_sign_contacts[0]"]),
+        (_SS13, ["0,5,0.2"], ["same_sign_contacts[0]"]),
+        (_SS13, [[0, 5, 0], [1, 3, 0.2357]], ["same_sign_contacts[0][2]"]),
+        (_SS13, [[0, 5, -0.2357], [1, 3, 0.2357]], ["same_sign_contacts[0][2]"]),
+        (_SS13, [[0, 5, True], [1, 3, 0.2357]], ["same_sign_contacts[0][2]"]),
+        (_SS13, [[0, 5, "0.2357"], [1, 3, 0.2357]], ["same_sign_contacts[0][2]"]),
+        (_SS13, [[0, 5, None], [1, 3, 0.2357]], ["same_sign_contacts[0][2]"]),
+        (_SS13, [[0, 5, 10**400], [1, 3, 0.2357]], ["same_sign_contacts[0][2]"]),
+        (_SS13, [[0, 5, 1e308], [1, 3, 0.2357]], ["nodal_length"]),
+        (_SS13, [[0, 5, 7.0], [1, 3, 0.2357]], ["nodal_length"]),
+        (_SS13, [[1, 3, 0.2357], [0, 5, 0.2357]], ["same_sign_contacts[1]"]),
+        (_SS13, [[0, 5, 0.2357], [0, 5, 0.2357]], ["same_sign_contacts[1]"]),
+        (_SS13, [[5, 0, 0.2357], [1, 3, 0.2357]], ["same_sign_contacts[0]"]),
+        (_SS13, [[0, 0, 0.2357], [1, 3, 0.2357]], ["same_sign_contacts[0]"]),
+        (_SS13, [[0, 6, 0.2357], [1, 3, 0.2357]], ["same_sign_contacts[0]"]),
+        (_SS13, [[-1, 5, 0.2357], [1, 3, 0.2357]], ["same_sign_contacts[0]"]),
+        (_SS13, [[0.0, 5, 0.2357], [1, 3, 0.2357]], ["same_sign_contacts[0]"]),
+        (_SS13, [[False, 5, 0.2357], [1, 3, 0.2357]], ["same_sign_contacts[0]"]),
+        (_SS13, [["0", 5, 0.2357], [1, 3, 0.2357]], ["same_sign_contacts[0]"]),
+        (_SS13, [[0, 1, 0.2357], [0, 5, 0.2357], [1, 3, 0.2357]], ["same_sign_contacts"]),
+        (_SS13, [[0, 4, 0.2357], [0, 5, 0.2357], [1, 3, 0.2357]], ["same_sign_contacts"]),
+        ("graphs/0/graph/point_contacts", [[0, 3], [0, 5], [1, 5]], ["point_contacts"]),
+        ("graphs/0/graph/point_contacts", [[0, 1], [0, 3], [1, 5]], ["point_contacts"]),
+        ("graphs/0/edges/0/length", 1e308, ["nodal_length"]),
+        ("graphs/0/edges/0/length", float("nan"), ["length"]),
+    ]
+]
+GRAPHS13_TABLE += [
+    ("ng.GraphSequence.from_json(edit(DJS, " + repr(_SS13) + ", []))", "either", [], "sequence"),
+    # The picture and the descriptors of graphs with same-sign contacts.
+    ("ng.render_graph_sequence(DSPEC, W / 'g.png', indices=[7, 8])", "valid", [], "png"),
+    (
+        "ng.render_graph_sequence(DSPEC, W / 'g.png', sequence=ng.GraphSequence.from_json("
+        "v1(DJS)))",
+        "valid",
+        [],
+        "png",
+    ),
+    ("ng.describe(DSPEC, 'nodal_graph', k=9, bands=3)", "valid", [], "descriptor"),
+    ("ng.describe(DSPEC, 'nodal_counts', k=9, bands=3)", "valid", [], "descriptor"),
+    ("ng.describe(DSPEC, 'critical_counts', k=9, bands=3)", "valid", [], "descriptor"),
+    ("ng.graph_sequence(DSPEC)", "valid", [], "sequence_as:ng.graph_sequence(DSPEC)"),
+    ("DSEQ.union()", "valid", [], "no_warning"),
+]
+
+
+def _cases13(category, table, setup, rng, count):
+    cases = _table_cases(category, table, rng, min(count, len(table)) if count else len(table))
+    for case in cases:
+        case[3].update(audit13=True, setup=setup, env24=setup == "query")
+    timeout = 90.0 if setup == "query" else 45.0
+    return [(g, s, h, p, timeout) for g, s, h, p, _ in cases]
+
+
+def gen_mp(rng, count):
+    return _cases13("mutual proximity", MP_TABLE, None, rng, count)
+
+
+def gen_mp_queries(rng, count):
+    cases = _cases13("mutual proximity queries", MPQ_TABLE, "query", rng, count)
+    environ = {"PYTHONWARNINGS": "error"}
+    for args, expect, names, check in [
+        (
+            ["query", "i.sqlite", "--id", "1", "--kind", "shape_dna", "--mutual-proximity"],
+            "ok",
+            [],
+            "table",
+        ),
+        (
+            ["query", "i.sqlite", "--id", "1", "--kind", "hks", "--mutual-proximity",
+             "--json", "-"],
+            "ok",
+            [],
+            "mp_json",
+        ),
+        (
+            ["query", "i.sqlite", "--id", "2", "--fuse", "shape_dna=1e300", "hks=1",
+             "--mutual-proximity"],
+            "ok",
+            [],
+            "table",
+        ),
+        (
+            ["query", "i.sqlite", "--id", "2", "--fuse", "shape_dna=1e308", "hks=1e308",
+             "--mutual-proximity"],
+            "usage",
+            ["weights", "overflow"],
+            None,
+        ),
+        (
+            ["query", "i.sqlite", "coll/meshes/blob_000.off", "--kind", "hks",
+             "--mutual-proximity", "--approximate", "-k", "2"],
+            "ok",
+            [],
+            "table",
+        ),
+        (["query", "i.sqlite", "--id", "1", "--mutual-proximity", "yes"], "usage", ["yes"], None),
+        (["evaluate", "i.sqlite", "--mutual-proximity"], "ok", [], "mp_rows"),
+        (
+            ["evaluate", "i.sqlite", "--kinds", "hks", "--mutual-proximity", "--json", "e.json"],
+            "ok",
+            [],
+            "mp_rows",
+        ),
+        (["evaluate", "h.sqlite", "--mutual-proximity"], "ok", [], "mp_rows"),
+    ]:  # fmt: skip
+        params = {
+            "args": args,
+            "expect": expect,
+            "names": names,
+            "check": check,
+            "form": "module",
+            "memory": 6 << 30,
+            "env": environ,
+        }
+        group = f"mutual proximity queries: {' '.join(args)}"
+        summary = "PYTHONWARNINGS=error python -m retrieval " + " ".join(args)
+        cases.append((group, summary, "retrieval_cli", params, 120.0))
+    cases += [
+        (
+            f"mutual proximity queries: the same query in two processes ({' '.join(extra)})",
+            "python -m retrieval query i.sqlite twice: " + " ".join(extra),
+            "retrieval_twice",
+            {"extra": extra, "memory": 6 << 30},
+            120.0,
+        )
+        for extra in (
+            ["--id", "1", "--kind", "shape_dna", "--mutual-proximity"],
+            ["--id", "2", "--kind", "hks", "--mutual-proximity", "--approximate"],
+            ["--id", "3", "--fuse", "shape_dna=1", "hks=1", "nodal_counts=1",
+             "--mutual-proximity"],
+            ["coll/meshes/ellipsoid_001.off", "--kind", "nodal_counts", "--mutual-proximity"],
+        )
+    ]  # fmt: skip
+    return cases
+
+
+def gen_graphs13(rng, count):
+    return _cases13("graphs v2", GRAPHS13_TABLE, None, rng, count)
+
+
+# =============================================================================================
 # Dispatch, the worker loop and the pool.
 
 HANDLERS = {
@@ -7748,6 +8549,9 @@ GENERATORS = {
     "ann files": gen_ann_files,
     "retrieval cli": gen_retrieval_cli,
     "retrieval cluster": gen_cluster,
+    "mutual proximity": gen_mp,
+    "mutual proximity queries": gen_mp_queries,
+    "graphs v2": gen_graphs13,
 }
 
 
