@@ -4481,7 +4481,8 @@ GRAPHS_TABLE = [
         None,
     ),
     ("ng.GraphSequence.from_json(edit_raw(JS, 'area', '1' + '0' * 400))", "error", ["area"], None),
-    ("ng.GraphSequence.from_json(edit(JS, 'version', 2))", "error", ["version"], None),
+    # Version 2 is this nodalgraph's (2a06bbc); version 1 is read too (graphs v2 has its cases).
+    ("ng.GraphSequence.from_json(edit(JS, 'version', 3))", "error", ["version"], None),
     ("ng.GraphSequence.from_json(edit(JS, 'version', True))", "error", ["version"], None),
     ("ng.GraphSequence.from_json(edit(JS, 'version', 1.0))", "either", ["version"], "sequence"),
     ("ng.GraphSequence.from_json(edit(JS, 'format', 'x'))", "error", ["format"], None),
