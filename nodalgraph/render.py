@@ -723,7 +723,8 @@ def render_graph_sequence(
     its area proportional to the domain's area (`GRAPH_NODE_AREA` per square inch at area
     fraction 1, and at least 4 points^2 so that small domains stay visible), coloured by sign;
     solid black lines for adjacent domains (a shared nodal line), dashed grey ones for domains
-    that touch only at a point (``point_contacts``). Nodes are drawn far to near.
+    that touch only at a point (``point_contacts``), dotted grey ones for domains of one sign
+    across a zero edge (``same_sign_contacts``). Nodes are drawn far to near.
 
     Parameters
     ----------
@@ -825,6 +826,10 @@ def render_graph_sequence(
         screen = to_screen(centroids)
         for pairs, style in (
             (graph.graph["point_contacts"], {"color": "0.35", "linestyle": "--", "lw": 1.2}),
+            (
+                [(d, e) for d, e, _ in graph.graph.get("same_sign_contacts", ())],
+                {"color": "0.35", "linestyle": ":", "lw": 1.6},
+            ),
             (list(graph.edges), {"color": "black", "linestyle": "-", "lw": 2.0}),
         ):
             for d, e in pairs:

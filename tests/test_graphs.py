@@ -1118,3 +1118,30 @@ def test_two_symmetric_components_renumbered_give_the_same_graphs():
     for a, b in zip(sequences[0].graphs, sequences[1].graphs, strict=True):
         areas = sorted(area for _, area in a.nodes(data="area"))
         assert np.allclose(areas, sorted(area for _, area in b.nodes(data="area")), rtol=1e-9)
+
+
+def test_render_draws_same_sign_contacts(tmp_path):
+    import matplotlib.image
+
+    mesh = ng.rectangle(1.0, 1.0, 6, 6)
+    spectrum = ng.eigensolve(ng.laplacian(mesh, "fem_linear", boundary="dirichlet"), k=8)
+    sequence = ng.graph_sequence(spectrum, indices=[7])
+    assert sequence.graphs[0].graph["same_sign_contacts"]
+    bare = nx.Graph(sequence.graphs[0])
+    bare.graph["same_sign_contacts"] = []
+    without = ng.GraphSequence(
+        indices=sequence.indices,
+        eigenvalues=sequence.eigenvalues,
+        graphs=(bare,),
+        area=sequence.area,
+        operator_kind=sequence.operator_kind,
+    )
+    drawn = []
+    for name, chosen in (("with", sequence), ("without", without)):
+        path = ng.render_graph_sequence(
+            spectrum, tmp_path / f"{name}.png", sequence=chosen, view=(90, -90)
+        )
+        drawn.append(matplotlib.image.imread(path))
+    # The dotted grey lines are the only difference: some pixels change, most do not.
+    changed = np.any(drawn[0] != drawn[1], axis=-1)
+    assert 0 < changed.mean() < 0.05
