@@ -84,7 +84,7 @@ from .synthetic import (
 # (ng.studies.make_figures), imported after the stages they use.
 from . import studies, validation
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "DESCRIPTOR_KINDS",
