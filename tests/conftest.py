@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import os
 import sqlite3
 from pathlib import Path
@@ -46,15 +47,15 @@ os.environ.setdefault("NODALGRAPH_SHARED", str(_shared_root()))
 
 
 def pytest_collection_modifyitems(items):
-    """The files that hold tests marked slow first, each file's tests in their order.
+    """The files with the most tests marked slow first, each file's tests in their order.
 
     Under ``-n auto --dist loadfile`` a file is one unit of work, handed out in this order
     (pyproject turns off pytest-xdist's own order, by number of tests, which put the long files
     with few tests, the notebooks and the command lines, last): the long files start first and
     the short ones fill in at the end, instead of one long file running alone at the end.
     """
-    slow_files = {item.path for item in items if item.get_closest_marker("slow")}
-    items.sort(key=lambda item: item.path not in slow_files)
+    slow = collections.Counter(item.path for item in items if item.get_closest_marker("slow"))
+    items.sort(key=lambda item: -slow[item.path])
 
 
 def shared_path(*parts: str) -> Path:
