@@ -228,7 +228,8 @@ def test_ctrl_c_of_a_running_command_exits_130_and_leaves_nothing(tmp_path):
     process = subprocess.Popen(
         [sys.executable, "-m", "nodalgraph.validation", *argv],
         cwd=tmp_path,
-        env=_environment(),
+        # faulthandler: on SIGABRT the command prints where each of its threads is (below).
+        env={**_environment(), "PYTHONFAULTHANDLER": "1"},
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -241,7 +242,14 @@ def test_ctrl_c_of_a_running_command_exits_130_and_leaves_nothing(tmp_path):
             assert time.monotonic() < deadline, "the run never started writing"
             time.sleep(0.05)
         process.send_signal(signal.SIGINT)
-        out, err = process.communicate(timeout=120)
+        try:
+            out, err = process.communicate(timeout=120)
+        except subprocess.TimeoutExpired:
+            # Rare (twice in the thirteen sessions' CI runs, never reproduced alone): say where
+            # the command was, and what it printed, instead of a bare timeout.
+            process.send_signal(signal.SIGABRT)
+            out, err = process.communicate(timeout=30)
+            pytest.fail(f"no exit within 120 s of SIGINT; the command's stderr:\n{err[-6000:]}")
     finally:
         process.kill()
     assert process.returncode == 130, err
