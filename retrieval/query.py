@@ -758,16 +758,19 @@ class Searcher:
         )
 
     def _distances(self, features, rows=None) -> np.ndarray:
-        """The exact distances of the query to every model (or to the models `rows`), summed
-        over a fusion's members in the order and with the operations of
-        `nodalgraph.descriptor_distances`, so that the numbers are its own."""
+        """The exact distances of the query to every model (or to the models `rows`)."""
+        return self._distance_matrix(features, rows)[0]
+
+    def _distance_matrix(self, features, rows=None) -> np.ndarray:
+        """The exact distances of one or more queries (features: one row each, per member) to
+        every model (or to the models `rows`), summed over a fusion's members in the order and
+        with the operations of `nodalgraph.descriptor_distances`, so that the numbers are its
+        own."""
         total = 0
         for member, query_features in zip(self._members, features, strict=True):
             stored = member.features if rows is None else member.features[rows]
             # Both matrices were checked finite when made (`_features`).
-            distance = ng.feature_distances(
-                member.kind, query_features, stored, check_finite=False
-            )[0]
+            distance = ng.feature_distances(member.kind, query_features, stored, check_finite=False)
             if member.weight is None:
                 return distance
             total = total + member.weight * distance / REFERENCE_MEDIANS[member.kind]
@@ -939,18 +942,8 @@ class _Spreads:
         self.means, self.stds = means, stds
 
     def _block_distances(self, rows) -> np.ndarray:
-        total = 0
-        for member in self._searcher._members:
-            distance = ng.feature_distances(
-                member.kind,
-                member.features[rows],
-                member.features[self.references],
-                check_finite=False,
-            )
-            if member.weight is None:
-                return distance
-            total = total + member.weight * distance / REFERENCE_MEDIANS[member.kind]
-        return total
+        features = [member.features[rows] for member in self._searcher._members]
+        return self._searcher._distance_matrix(features, self.references)
 
     def _spread(self, features, distances, own_row) -> tuple[float, float]:
         """Mean and population standard deviation of one query's distances to the references,
